@@ -19,20 +19,32 @@ three-fold symmetry every other mode has a zero residue there.
 ...), each with bounds, and the derived :data:`TUBE_AT_FIXED_MASS`
 (``rod.outer_diameter``): the rod becomes a tube of the same mass, its inner
 diameter following from ``A = m / (rho L)``, so that only the bending
-stiffness EI changes. There is no joint-compliance key in the robot file.
+stiffness EI (and the rods' small section inertia) changes. There is no
+joint-compliance key in the robot file.
 
-**Sensitivities.** For a simple eigenvalue ``lambda = w^2`` of the reduced
-pencil ``(K_r, M_r) = (N^T K N, N^T M N)`` with ``M_r``-normalised ``psi``,
+**Sensitivities** ``d f / d p`` [Hz per unit of p] come from
+``d f = d(w^2) / (8 pi^2 f)`` and, per key (:attr:`CalibrationResult.sensitivity_methods`):
 
-    d lambda / dp = psi^T (dK_r/dp - lambda dM_r/dp) psi,
+- ``"exact"`` for :data:`pinflex.sensitivity.EXACT_KEYS` (the four gearbox/rotor
+  keys ``drive.gear_stiffness``, ``drive.gear_ratio``, ``drive.transmission``,
+  ``drive.rotor_inertia``; ``rod.youngs_modulus``; :data:`TUBE_AT_FIXED_MASS`;
+  ``platform.mass``, ``slider.mass``): the total derivative of the constrained
+  eigenvalue at the moving equilibrium,
+  ``d w^2/dp = phi^T (K' - w^2 M') phi - 2 mu^T J' phi``, with analytic partials,
+  the equilibrium shift by the implicit function theorem and CasADi directional
+  derivatives (:class:`pinflex.sensitivity.ExactSensitivity`). Nothing is differenced.
+- ``"central differences"`` for every other key (a logged fallback): the
+  eigenvalue formula ``d w^2/dp = psi^T (dK_r/dp - w^2 dM_r/dp) psi`` of the
+  reduced pencil ``(N^T K N, N^T M N)`` with ``M_r``-normalised ``psi``, the
+  matrix derivatives being central differences of the *matrices* of models
+  rebuilt at ``p +- h``, ``h`` = :data:`RELATIVE_STEP` of the value, in the
+  smoothly varying basis ``N(p) = (I - J^+ J)(p) N_0`` (one-sided second order
+  near a bound); truncation ``O(h^2)``, ~1e-8 relative. Each such key costs two
+  model builds per Jacobian.
 
-which is exact. ``dK_r/dp`` and ``dM_r/dp`` are central differences of the
-*matrices* (not of the eigenvalues) of models rebuilt at ``p +- h``, in the
-smoothly varying basis ``N(p) = (I - J^+ J)(p) N_0``; near a bound the
-one-sided second-order formula is used. The truncation error is
-``O(h^2)`` with ``h`` = :data:`RELATIVE_STEP` of the value, so the Jacobian is
-accurate to ~1e-8 relative; the solution itself does not depend on it (the
-residual is driven to round-off).
+The solution does not depend on the Jacobian's accuracy (the residual is
+driven to round-off); exact sensitivities make it cheaper and the reported
+identifiability exact.
 
 **Solver.** ``scipy.optimize.least_squares`` (trust-region reflective, bounds)
 on the relative residuals ``(f_model - f_target) / f_target`` in variables
@@ -52,8 +64,10 @@ import numpy as np
 import scipy.linalg
 import scipy.optimize
 
+from . import sensitivity as _exact
 from .delta import Delta
 from .exceptions import ConfigError
+from .modal import Equilibrium
 from .params import DeltaParameters
 
 log = logging.getLogger(__name__)
@@ -65,7 +79,13 @@ RIGID_BODY_HZ = 1.0
 """Modes below this frequency [Hz] are rigid-body modes (the free rotors)."""
 
 RELATIVE_STEP = 1e-4
-"""Step of the central differences of the matrices, relative to the parameter value."""
+"""Step of the central differences of the matrices (fallback keys), relative to the value."""
+
+EXACT = "exact"
+"""Sensitivity method: analytic partials, implicit equilibrium shift, CasADi derivatives."""
+
+CENTRAL_DIFFERENCES = "central differences"
+"""Sensitivity method (fallback): differences of the matrices of rebuilt models."""
 
 RANK_TOLERANCE = 1e-8
 """Singular values of S below this times the largest count as zero (rank)."""
@@ -74,7 +94,7 @@ SENSITIVITY_FLOOR = 1e-6
 """Singular values of S (d ln f / d ln p) below this count as zero however large the others:
 a parameter that moves no frequency by a millionth of its own relative change is not seen."""
 
-TUBE_AT_FIXED_MASS = "rod.outer_diameter"
+TUBE_AT_FIXED_MASS = _exact.TUBE_AT_FIXED_MASS
 """The derived free parameter: outer diameter [m] of a tube rod of unchanged mass."""
 
 DEFAULT_BOUND_FACTOR = 2.0
@@ -129,8 +149,11 @@ class CalibrationResult:
         condition: sigma_max / sigma_min of S (inf when rank-deficient).
         identifiable: rank equals the number of free parameters.
         params: the calibrated robot.
-        evaluations: model evaluations (each 1 + 2 n model builds with the Jacobian).
+        evaluations: model builds (1 per residual, plus 2 per central-difference key
+            with the Jacobian).
         message: the solver's message.
+        derived: derived values of the calibrated robot (the tube's inner diameter, EI).
+        sensitivity_methods: per key, ``"exact"`` or ``"central differences"``.
     """
 
     keys: tuple[str, ...]
@@ -151,6 +174,7 @@ class CalibrationResult:
     evaluations: int
     message: str
     derived: dict[str, float] = field(default_factory=dict)
+    sensitivity_methods: dict[str, str] = field(default_factory=dict)
 
     @property
     def max_relative_residual(self) -> float:
@@ -177,6 +201,7 @@ class CalibrationResult:
             "identifiable": self.identifiable,
             "evaluations": self.evaluations,
             "message": self.message,
+            "sensitivity_methods": dict(self.sensitivity_methods),
         }
 
 
@@ -258,13 +283,15 @@ class _Pencil:
     stiffness: np.ndarray
     jacobian: np.ndarray
     platform_z: int
+    delta: Delta
+    equilibrium: Equilibrium
 
 
 def _pencil(params: DeltaParameters, pose: np.ndarray) -> _Pencil:
     delta = Delta(params)
     eq = delta.equilibrium(pose)
     mass, stiff, _, jac = delta.mechanical_modes.matrices(eq)
-    return _Pencil(mass, stiff, jac, int(delta.platform_v[2]))
+    return _Pencil(mass, stiff, jac, int(delta.platform_v[2]), delta, eq)
 
 
 def _reduced(p: _Pencil, basis0: np.ndarray | None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -302,15 +329,32 @@ def platform_z_modes(params: DeltaParameters, pose: Sequence[float] = (0.0, 0.0,
 
 
 # ------------------------------------------------------------ evaluation
+def sensitivity_methods(keys: Sequence[str], exact: bool = True) -> dict[str, str]:
+    """How the sensitivity of each key is computed: :data:`EXACT` or :data:`CENTRAL_DIFFERENCES`.
+
+    Args:
+        keys: free-parameter keys.
+        exact: use the exact sensitivities where available (``False``: differences for all).
+    """
+    return {k: EXACT if exact and _exact.is_exact(k) else CENTRAL_DIFFERENCES for k in keys}
+
+
 class _Evaluator:
-    """Frequencies and their exact-formula sensitivities, cached per parameter vector."""
+    """Frequencies and their sensitivities (module docstring), cached per parameter vector."""
 
     def __init__(self, params: DeltaParameters, keys: Sequence[str], lower: np.ndarray,
-                 upper: np.ndarray, pose: np.ndarray, count: int) -> None:
+                 upper: np.ndarray, pose: np.ndarray, count: int, exact: bool = True) -> None:
         self.params, self.keys, self.pose, self.count = params, list(keys), pose, count
         self.lower, self.upper = lower, upper
         self.evaluations = 0
         self._cache: dict[bytes, tuple[np.ndarray, np.ndarray]] = {}
+        self.methods = sensitivity_methods(self.keys, exact)
+        self._exact = [j for j, k in enumerate(self.keys) if self.methods[k] == EXACT]
+        for key, method in self.methods.items():
+            if method != EXACT:
+                log.info("sensitivity of %s: central differences of the matrices of rebuilt "
+                         "models (relative step %g); exact ones exist for %s", key,
+                         RELATIVE_STEP, ", ".join(_exact.EXACT_KEYS))
 
     def _model(self, values: np.ndarray) -> _Pencil:
         self.evaluations += 1
@@ -332,7 +376,14 @@ class _Evaluator:
         psi = vec[:, sel.mode_indices]
         lam_sel = lam[sel.mode_indices]
         dfdp = np.zeros((self.count, len(self.keys)))
+        if self._exact:
+            exact = _exact.ExactSensitivity(p0.delta, p0.equilibrium)
+            dlam = exact.eigenvalue_derivatives(
+                basis0 @ psi, lam_sel, [self.keys[j] for j in self._exact])
+            dfdp[:, self._exact] = dlam / (8.0 * np.pi**2 * sel.frequencies_hz[:, None])
         for j in range(len(self.keys)):
+            if j in self._exact:
+                continue
             dm, dk = self._matrix_derivatives(values, j, basis0, m0, k0)
             dlam = np.einsum("ik,ij,jk->k", psi, dk, psi) - lam_sel * np.einsum(
                 "ik,ij,jk->k", psi, dm, psi)
@@ -375,14 +426,18 @@ class _Evaluator:
 
 # --------------------------------------------------------------- solving
 def sensitivities(params: DeltaParameters, keys: Sequence[str],
-                  pose: Sequence[float] = (0.0, 0.0, 0.0), count: int = 2
-                  ) -> tuple[np.ndarray, np.ndarray]:
-    """Platform-z resonances [Hz] and their derivatives d f_i / d p_j at ``params``."""
+                  pose: Sequence[float] = (0.0, 0.0, 0.0), count: int = 2,
+                  exact: bool = True) -> tuple[np.ndarray, np.ndarray]:
+    """Platform-z resonances [Hz] and their derivatives d f_i / d p_j [Hz per unit] at ``params``.
+
+    ``exact=False`` uses the central differences of the matrices for every key
+    (:func:`sensitivity_methods` tells which method each key gets).
+    """
     for key in keys:
         _check_key(params, key)
     x0 = np.array([parameter_value(params, k) for k in keys])
     ev = _Evaluator(params, keys, np.full(len(keys), -np.inf), np.full(len(keys), np.inf),
-                    np.asarray(pose, float), count)
+                    np.asarray(pose, float), count, exact)
     return ev(x0)
 
 
@@ -404,6 +459,9 @@ def calibrate(
         pose: platform position of the measurement [m].
         progress: called as ``progress(evaluation, max |relative residual|)``.
         max_evaluations: most residual evaluations of the solver.
+
+    The Jacobian is exact for :data:`pinflex.sensitivity.EXACT_KEYS` and central
+    differences of the matrices otherwise (``result.sensitivity_methods``).
     """
     targets = np.sort(np.asarray(target_hz, dtype=float).ravel())
     if targets.size == 0 or not np.all(np.isfinite(targets)) or np.any(targets <= 0):
@@ -454,10 +512,12 @@ def calibrate(
     return CalibrationResult(
         keys, x0, values, bounds[:, 0], bounds[:, 1], targets, f_model, f_init,
         (f_model - targets) / targets, sens, sv, rank, condition, rank == len(keys),
-        calibrated, ev.evaluations, str(sol.message), derived)
+        calibrated, ev.evaluations, str(sol.message), derived, dict(ev.methods))
 
 
 __all__ = [
+    "CENTRAL_DIFFERENCES",
+    "EXACT",
     "RESIDUE_SHARE",
     "TUBE_AT_FIXED_MASS",
     "CalibrationResult",
@@ -467,5 +527,6 @@ __all__ = [
     "parameter_value",
     "platform_z_modes",
     "sensitivities",
+    "sensitivity_methods",
     "with_parameters",
 ]

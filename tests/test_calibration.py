@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import logging
 
 import numpy as np
 import pytest
@@ -28,7 +29,8 @@ RECOVERY_TOLERANCE = 1e-6
 """Relative error allowed on the recovered parameters (the fit reaches round-off)."""
 
 SENSITIVITY_TOLERANCE = 1e-5
-"""Relative agreement of the matrix-difference sensitivities with frequency differences."""
+"""Relative agreement of the (exact) sensitivities with frequency differences (step 1e-5:
+truncation ~1e-10, round-off ~1e-8); tests/test_sensitivity.py checks them to 1e-6."""
 
 
 def test_tube_at_fixed_mass_keeps_the_mass_and_raises_ei():
@@ -57,6 +59,9 @@ def test_calibration_recovers_a_known_perturbation(tmp_path):
     assert np.max(np.abs(res.values / expected - 1.0)) < RECOVERY_TOLERANCE
     assert res.max_relative_residual < 1e-10
     assert res.rank == 2 and res.identifiable and res.condition < 10.0
+    assert res.sensitivity_methods == {k: "exact" for k in TRUTH}
+    assert res.to_dict()["sensitivity_methods"] == res.sensitivity_methods
+    assert res.evaluations <= 40  # exact keys: one model build per evaluation
     path = tmp_path / "calibrated.toml"
     path.write_text(res.params.to_toml())
     again = load_parameters(path)
@@ -78,13 +83,17 @@ def test_sensitivities_match_differences_of_the_frequencies():
         assert np.allclose(dfdp[big, j], fd[big], rtol=SENSITIVITY_TOLERANCE)
 
 
-def test_more_free_parameters_than_targets_is_not_identifiable():
-    """More free parameters than targets is not identifiable."""
+def test_more_free_parameters_than_targets_is_not_identifiable(caplog):
+    """More free parameters than targets is not identifiable; geometry falls back to differences."""
     res = calibrate(REFERENCE, [220.0], ["drive.transmission", TUBE_AT_FIXED_MASS],
                     max_evaluations=3)
     assert res.rank == 1 and not res.identifiable
-    blind = calibrate(REFERENCE, [220.0], ["geometry.rod_spacing"], max_evaluations=3)
+    with caplog.at_level(logging.INFO, logger="pinflex.calibration"):
+        blind = calibrate(REFERENCE, [220.0], ["geometry.rod_spacing"], max_evaluations=3)
     assert blind.rank == 0 and not blind.identifiable  # z modes do not see the spacing
+    assert blind.sensitivity_methods == {"geometry.rod_spacing": "central differences"}
+    assert any("geometry.rod_spacing" in r.getMessage() and "central differences" in
+               r.getMessage() for r in caplog.records)
     assert res.condition == np.inf
 
 
