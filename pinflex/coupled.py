@@ -28,7 +28,7 @@ pushes the slider with ``tau_g / l``. Two forms of the same equations:
   ``z = (xdd, lambda)`` solving ``M xdd + h = Q + J^T lambda`` and
   ``J xdd + gamma + 2 a J xd + a^2 phi = 0`` (``a`` the optional Baumgarte rate);
 - :attr:`CoupledSystem.rhs`: the explicit ODE ``(x, u) -> (xdot, y)``, the same
-  KKT system solved inside the graph (exact AD Jacobians through the solve).
+  KKT system solved symbolically inside the graph (:mod:`pinflex.kkt`).
 """
 
 from __future__ import annotations
@@ -44,6 +44,7 @@ from .control import Block
 from .delta import Delta
 from .drives import DRIVE_STATES, ServoDrive
 from .exceptions import ConfigError
+from .kkt import solve_constrained
 from .modal import Equilibrium
 from .params import DeltaParameters
 from .servo_loops import LOOPS, REFERENCE_OF_LOOP, default_controller
@@ -190,10 +191,11 @@ class CoupledSystem:
         self.dae = ca.Function("coupled_dae", [x, z, u], [ode, alg, y],
                                ["x", "z", "u"], ["ode", "alg", "y"])
         self.dae_dict = {"x": x, "z": z, "p": u, "ode": ode, "alg": alg}
+        r_c = -gamma - 2.0 * a * (jac @ xd) - a * a * phi
+        self._kkt_parts = (mass, jac, forces - bias, r_c)
+        self._x, self._u, self._xdd, self._ode, self._y = x, u, xdd, ode, y
         kkt = ca.blockcat([[mass, jac.T], [jac, ca.SX.zeros(jac.shape[0], jac.shape[0])]])
-        kkt_rhs = ca.vertcat(
-            forces - bias, -gamma - 2.0 * a * (jac @ xd) - a * a * phi
-        )
+        kkt_rhs = ca.vertcat(forces - bias, r_c)
         self._kkt = ca.Function("coupled_kkt", [x, u], [kkt, kkt_rhs])
         self._ode_xdd = ca.Function("coupled_ode_parts", [x, u, xdd], [ode, y])
         self.outputs = ca.Function("coupled_outputs", [x, u], [y], ["x", "u"], ["y"])
@@ -205,13 +207,26 @@ class CoupledSystem:
 
     @cached_property
     def rhs(self) -> ca.Function:
-        """Explicit ODE ``(x, u) -> (xdot, y)`` (MX; the KKT system solved in the graph)."""
-        x = ca.MX.sym("x", self.n_states)
-        u = ca.MX.sym("u", self.n_inputs)
-        kkt, b = self._kkt(x, u)
-        sol = ca.solve(kkt, b, "qr")  # sparse QR: the KKT matrix is symmetric indefinite
-        ode, y = self._ode_xdd(x, u, sol[: self.nx])
-        return ca.Function("coupled_rhs", [x, u], [ode, y], ["x", "u"], ["xdot", "y"])
+        """Explicit ODE ``(x, u) -> (xdot, y)`` (SX; the KKT system solved symbolically).
+
+        The accelerations come from the structured Schur-complement solution of
+        :func:`pinflex.kkt.solve_constrained` (block Cholesky of the mass matrix), so the
+        right-hand side is one SX graph: exact AD derivatives, compilable to C.
+        """
+        return ca.Function("coupled_rhs", [self._x, self._u], [self.explicit_ode, self._y],
+                           ["x", "u"], ["xdot", "y"])
+
+    @cached_property
+    def explicit_ode(self) -> ca.SX:
+        """``xdot`` as an SX expression of the state and input symbols (see :attr:`ode_dict`)."""
+        mass, jac, r_f, r_c = self._kkt_parts
+        xdd, _ = solve_constrained(mass, jac, r_f, r_c)
+        return ca.substitute(self._ode, self._xdd, xdd)
+
+    @property
+    def ode_dict(self) -> dict[str, ca.SX]:
+        """``{"x", "p", "ode"}``: the explicit ODE for CasADi integrators (p = the inputs)."""
+        return {"x": self._x, "p": self._u, "ode": self.explicit_ode}
 
     def _joint_of_v(self, idx_v: int) -> int:
         model = self.delta.flexible.model

@@ -70,7 +70,9 @@ class FlexibleLinkSpec:
         damping_ratio: modal damping ratio of the bending modes [-].
         axial_damping_ratio: damping ratio of the axial column [-].
         geometric_stiffening: include the foreshortening ``s(x, eta)``.
-        quadrature_points: Gauss points along the link (default ``3 n + 20``, exact to ~1e-15).
+        quadrature_points: Gauss points along the link (default: the fewest, at most
+            ``3 n + 20``, that integrate every shape product of the equations to round-off;
+            see :func:`converged_quadrature_points`).
     """
 
     length: float
@@ -162,7 +164,9 @@ class FlexibleBody:
             + (["axial"] if spec.axial_mode else [])
         )
         self.section_inertia = spec.density * L * np.diag([sec.polar, sec.iy, sec.iz])
-        n_q = spec.quadrature_points or 3 * n + 20
+        n_q = spec.quadrature_points or converged_quadrature_points(
+            lambda n_points: self._shape_integrals(*gauss_legendre(n_points, 0.0, L)), n)
+        self.quadrature_points = n_q
         self._xq, self._wq = gauss_legendre(n_q, 0.0, L)
         self._build_constants()
         self._build_functions()
@@ -212,6 +216,21 @@ class FlexibleBody:
         """
         f = np.asarray(force_body, dtype=float).reshape(3)
         return f[0] * self.foreshortening_matrix(float(x))
+
+    def _shape_integrals(self, xq: NDArray, wq: NDArray) -> list[NDArray]:
+        """Every kind of product the equations integrate, by one quadrature rule.
+
+        With ``Phi`` the shapes, ``G`` the foreshortening matrices and the axial
+        position ``x``: ``1, x, x^2, Phi, x Phi, Phi Phi, G, x G, Phi G, G G``
+        (the integrands of :meth:`_assemble` are sums of these times coordinates).
+        """
+        phi = self.shape_matrix(xq).reshape(xq.size, -1)
+        g = self.foreshortening_matrix(xq).reshape(xq.size, -1)
+        ones = np.ones((xq.size, 1))
+        xs = xq[:, None]
+        parts = [ones, xs, xs * xs, phi, xs * phi, np.einsum("qi,qj->qij", phi, phi), g,
+                 xs * g, np.einsum("qi,qj->qij", phi, g), np.einsum("qi,qj->qij", g, g)]
+        return [np.einsum("q,q...->...", wq, part) for part in parts]
 
     # ------------------------------------------------------------------ construction
     def _build_constants(self) -> None:
@@ -507,6 +526,35 @@ class FlexibleBody:
         out = self._drive_res_fast(nu, nudot, g_body, eta, etad, etadd)
         dr = out.reshape(self.nf, 2 * self.nf, order="F")
         return -np.linalg.solve(m_ee, dr)
+
+
+QUADRATURE_TOLERANCE = 1e-14
+"""Relative agreement of the shape integrals with the reference rule (3 n + 20 points)."""
+
+
+def converged_quadrature_points(integrals, n_modes: int) -> int:
+    """The fewest Gauss points whose shape integrals match ``3 n + 20`` points to round-off.
+
+    Args:
+        integrals: ``n_points -> list of arrays`` (the integrals by that rule).
+        n_modes: modes per plane ``n``.
+
+    The integrands are smooth (trigonometric and hyperbolic shapes and their
+    products), so Gauss-Legendre converges exponentially: for two pinned-pinned
+    modes 16 points reach 1e-14, free-free shapes need more. The reference rule
+    ``3 n + 20`` is the upper bound and the result when nothing smaller agrees.
+    """
+    reference_points = 3 * n_modes + 20
+    if n_modes == 0:
+        return reference_points
+    reference = integrals(reference_points)
+    scale = [max(float(np.max(np.abs(r))), 1e-300) for r in reference]
+    for n_points in range(2 * n_modes + 6, reference_points, 2):
+        trial = integrals(n_points)
+        if all(float(np.max(np.abs(t - r))) <= QUADRATURE_TOLERANCE * sc
+               for t, r, sc in zip(trial, reference, scale, strict=True)):
+            return n_points
+    return reference_points
 
 
 class BufferedFunction:

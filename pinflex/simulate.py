@@ -20,7 +20,14 @@ Output file (:meth:`SimulationResult.npz_bytes`), NPZ with keys ``format`` =
 ``motor_current`` [A], ``voltage`` [V], ``gear_torque`` [N m] (n, 3),
 ``rod_midspan_deflection`` (n, n_links, 2) [m], ``loop_residual`` (n,) [m],
 ``config_toml`` (0-d str), ``coordinate_names`` (names of q then eta),
-``state_names`` and ``x`` (n, n_states), ``real_time_factor`` (0-d).
+``state_names`` and ``x`` (n, n_states), ``real_time_factor`` (0-d), ``method``
+(0-d str: ``bdf`` or ``rk4``) and ``rk4_step`` (0-d [s], NaN for ``bdf``).
+
+Two integrators (``method``): IDAS on the index-1 DAE (error-controlled,
+for stiff robot files), and the fixed-step explicit RK4 of
+:mod:`pinflex.fixed_step` on the explicit ODE, its step set from the fastest
+mode of the linearization so that every mode keeps its frequency to 0.1 %
+(the real-time path once compiled).
 """
 
 from __future__ import annotations
@@ -39,6 +46,7 @@ from pathlib import Path
 import casadi as ca
 import numpy as np
 
+from . import fixed_step
 from .coupled import CoupledSystem, OperatingPoint
 from .exceptions import ConfigError, SimulationError
 from .fileio import atomic_write_bytes
@@ -89,6 +97,8 @@ class SimulationResult:
     y: np.ndarray  # (n, n_outputs)
     loop_residual: np.ndarray  # [m]
     wall_time: float  # [s]
+    method: str = "bdf"
+    rk4_step: float | None = None  # [s], the fixed step of method "rk4"
 
     @property
     def real_time_factor(self) -> float:
@@ -131,6 +141,8 @@ class SimulationResult:
             state_names=np.array(cs.state_names),
             x=self.x,
             real_time_factor=np.array(self.real_time_factor),
+            method=np.array(self.method),
+            rk4_step=np.array(np.nan if self.rk4_step is None else self.rk4_step),
         )
         return buf.getvalue()
 
@@ -217,6 +229,20 @@ def _held(values: np.ndarray, t) -> tuple[np.ndarray, np.ndarray]:
 
 
 _INTEGRATORS: dict[tuple, ca.Function] = {}
+
+METHODS = ("bdf", "rk4")
+"""Integration methods of :func:`simulate`."""
+
+
+def _fixed_step_integrator(cs: CoupledSystem, dt: float, n: int, substeps: int,
+                           jit: bool) -> ca.Function:
+    key = ("rk4", id(cs), dt, n, substeps, jit)
+    fun = _INTEGRATORS.get(key)
+    if fun is None:
+        fun = fixed_step.rk4_chunk(cs, dt, n, substeps, jit, cache_directory())
+        _INTEGRATORS.clear()
+        _INTEGRATORS[key] = fun
+    return fun
 
 
 def cache_directory() -> Path:
@@ -311,6 +337,8 @@ def simulate(
     atol: float = 1e-11,
     jit: bool = False,
     progress: Callable[[float, float], None] | None = None,
+    method: str = "bdf",
+    max_step: float | None = None,
 ) -> SimulationResult:
     """Simulate ``cs`` for ``duration`` [s] from ``op`` (default: rest at the home pose).
 
@@ -326,6 +354,10 @@ def simulate(
         jit: compile the DAE to C (about a minute once per robot, sample rate and
             tolerances, cached on disk by :func:`cache_directory`; then ~30x faster).
         progress: called as ``progress(t_done, duration)`` after each chunk.
+        method: ``"bdf"`` (IDAS on the DAE, error-controlled by ``rtol``/``atol``) or
+            ``"rk4"`` (fixed-step explicit, :mod:`pinflex.fixed_step`: every linear mode's
+            frequency to 0.1 %, compiled to C when ``jit``; ``rtol``/``atol`` unused).
+        max_step: RK4 only: an upper bound on the step [s] (default: from the fastest mode).
 
     Raises:
         SimulationError: the integrator failed.
@@ -336,12 +368,24 @@ def simulate(
     if not (math.isfinite(sample_rate_hz) and sample_rate_hz > 0.0):
         raise ConfigError(f"sample_rate_hz = {sample_rate_hz!r}: must be positive [Hz]",
                           key="sample_rate_hz")
+    if method not in METHODS:
+        raise ConfigError(f"method = {method!r}: must be one of {', '.join(METHODS)}",
+                          key="method")
+    if max_step is not None and method != "rk4":
+        raise ConfigError("max_step applies to method = 'rk4' only", key="max_step")
     op = cs.operating_point(np.zeros(3)) if op is None else op
     commands = commands or reference_function(cs, op)
     n_total = max(1, int(round(duration * sample_rate_hz)))
     dt = duration / n_total
     n_chunk = min(CHUNK_INTERVALS, n_total)
-    integ = _integrator(cs, dt, n_chunk, rtol, atol, jit)
+    rk4_step = None
+    if method == "rk4":
+        substeps = fixed_step.substeps_for(fixed_step.spectral_radius(cs, op), dt, max_step)
+        rk4_step = dt / substeps
+        integ = _fixed_step_integrator(cs, dt, n_chunk, substeps, jit)
+        log.info("RK4: %d steps of %.4g s per output interval", substeps, dt / substeps)
+    else:
+        integ = _integrator(cs, dt, n_chunk, rtol, atol, jit)
     n_cmd = cs.n_chains * len(cs.commands)
     n_u = cs.n_inputs
     n_chunks = -(-n_total // n_chunk)
@@ -375,17 +419,19 @@ def simulate(
     while done < n_total:
         n = min(n_chunk, n_total - done)
         t0 = done * dt
-        xdd, lam = cs.accelerations(x, u_samples[done])
-        z = np.concatenate([xdd, lam])
         block = coef[done:done + n_chunk]  # (n_chunk, n_u, 4)
         params = block.transpose(0, 2, 1).reshape(n_chunk, 4 * n_u).T  # column k: interval k
         try:
-            res = integ(x0=x, z0=z, p=params.ravel(order="F"))
+            if method == "rk4":
+                xf = np.array(integ(x, params))[:, :n]
+            else:
+                xdd, lam = cs.accelerations(x, u_samples[done])
+                res = integ(x0=x, z0=np.concatenate([xdd, lam]), p=params.ravel(order="F"))
+                xf = np.array(res["xf"])[:, :n]
         except RuntimeError as exc:
             raise SimulationError(
                 f"the integrator failed between t = {t0:.6g} s and {t0 + n * dt:.6g} s: {exc}"
             ) from exc
-        xf = np.array(res["xf"])[:, :n]
         if not np.all(np.isfinite(xf)):
             raise SimulationError(f"the simulation produced NaN after t = {t0:.6g} s")
         xs[done + 1:done + n + 1] = xf.T
@@ -400,12 +446,13 @@ def simulate(
     resid = np.array(cs.loop_residual.map(t_arr.size)(xs.T)).ravel()
     log.info("simulated %.4g s in %.4g s (real-time factor %.3g)", duration, wall,
              duration / wall if wall else math.inf)
-    return SimulationResult(cs, t_arr, xs, y, resid, wall)
+    return SimulationResult(cs, t_arr, xs, y, resid, wall, method, rk4_step)
 
 
 __all__ = [
     "DEFAULT_SAMPLE_RATE_HZ",
     "FORMAT",
+    "METHODS",
     "ForcePulse",
     "SimulationResult",
     "reference_function",

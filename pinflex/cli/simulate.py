@@ -54,8 +54,16 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--baumgarte", type=float, default=BAUMGARTE_RATE, metavar="RATE",
                    help="closure stabilisation rate [1/s] (0: none; default "
                    f"{BAUMGARTE_RATE:g}); it acts only on loop-closure errors")
+    p.add_argument("--method", choices=("bdf", "rk4"), default="bdf",
+                   help="bdf: IDAS, variable-step BDF with error control (--rtol, --atol); "
+                   "rk4: fixed-step explicit Runge-Kutta, every linear mode's frequency to "
+                   "0.1 %% (the real-time path: with --jit faster than real time)")
+    p.add_argument("--max-step", type=float, default=None, metavar="H",
+                   help="rk4 only: an upper bound on the step [s] (default: from the fastest "
+                   "mode of the linearization)")
     p.add_argument("--jit", action="store_true",
-                   help="compile the equations to C first (about a minute once, then much faster)")
+                   help="compile the equations to C first (bdf: about 2 min, rk4: about 15 s; "
+                   "once, cached), then much faster")
     p.add_argument("--force-pulse", nargs=5, type=float, action="append", default=[],
                    metavar=("START", "DURATION", "FX", "FY", "FZ"),
                    help="a rectangular world force on the platform [s, s, N, N, N]; repeatable")
@@ -108,10 +116,12 @@ def run(args: argparse.Namespace) -> int:
     if args.jit:
         from ..simulate import cache_directory
 
+        cost = "about 2 min" if args.method == "bdf" else "about 15 s"
         sys.stderr.write("pinflex simulate: --jit compiles the equations once per robot, sample "
-                         f"rate and tolerances (about 2 min), cached in {cache_directory()}\n")
+                         f"rate and method settings ({cost}), cached in {cache_directory()}\n")
     res = simulate(cs, duration, op, commands, pulses, args.sample_rate, args.rtol, args.atol,
-                   args.jit, progress if duration * args.sample_rate > 500 else None)
+                   args.jit, progress if duration * args.sample_rate > 500 else None,
+                   method=args.method, max_step=args.max_step)
     res.save(args.out, params.to_toml())
     result = {
         "out": str(args.out),
@@ -120,6 +130,7 @@ def run(args: argparse.Namespace) -> int:
         "wall_time_s": res.wall_time,
         "real_time_factor": res.real_time_factor,
         "max_loop_residual_m": float(np.max(res.loop_residual)),
+        "method": args.method,
         "final_platform": res.y[-1, :3],
     }
     text = (f"simulated {duration:.4g} s in {res.wall_time:.4g} s (real-time factor "

@@ -1,0 +1,177 @@
+"""The real-time path: symbolic KKT solve, RK4 step rule, RK4 vs IDAS, compiled chunk, free vibration."""
+
+import math
+
+import casadi as ca
+import numpy as np
+import pytest
+
+from pinflex import fixed_step
+from pinflex.cli.main import main
+from pinflex.coupled import CoupledSystem
+from pinflex.delta import Delta
+from pinflex.exceptions import ConfigError
+from pinflex.free_vibration import free_vibration
+from pinflex.kkt import cholesky, cholesky_solve, diagonal_blocks, solve_constrained
+from pinflex.simulate import reference_function, simulate, trajectory_by_name
+
+SOLVE_REL = 1e-11
+"""Symbolic Schur-complement solve vs numpy's LU of the KKT matrix (both exact; ~1e-14 seen,
+the KKT matrix's condition number ~1e4 sets the margin)."""
+
+RK4_VS_BDF_M = 1e-9
+"""Platform position, RK4 (the default step, ~0.1 ms) vs IDAS at rtol 1e-8 over 20 ms of the
+pick-and-place cycle [m]: ~5e-12 seen; 1e-9 m is the loop-closure accuracy the issue asks."""
+
+FREQUENCY_REL = 1e-3
+"""Simulated vs linear free-vibration frequency (the issue's 0.1 %); RK4's step rule bounds
+its own error by 9.5e-4 on the fastest mode, the platform mode sees ~(0.37/0.6)^4 of it."""
+
+
+@pytest.fixture(scope="module")
+def stabilised():
+    return CoupledSystem(Delta(), "position", baumgarte_rate=500.0)
+
+
+@pytest.fixture(scope="module")
+def cycle(stabilised):
+    cs = stabilised
+    traj = trajectory_by_name("pick_and_place", cs.params)
+    op = cs.operating_point(traj.sample(0.0)[0])
+    return op, reference_function(cs, op, traj)
+
+
+def test_cholesky_solve_matches_numpy():
+    rng = np.random.default_rng(3)
+    a = rng.normal(size=(6, 6))
+    spd = a @ a.T + 6 * np.eye(6)
+    b = rng.normal(size=(6, 2))
+    sym = ca.SX.sym("a", 6, 6)
+    rhs = ca.SX.sym("b", 6, 2)
+    low = cholesky(sym)
+    f = ca.Function("f", [sym, rhs], [low, cholesky_solve(low, rhs)])
+    low_n, x = (np.array(o) for o in f(spd, b))
+    assert np.allclose(low_n, np.linalg.cholesky(spd), rtol=0, atol=1e-13)
+    assert np.allclose(x, np.linalg.solve(spd, b), rtol=0, atol=1e-13)
+
+
+def test_mass_matrix_blocks_are_the_subtrees(stabilised):
+    sm = stabilised.mechanism
+    mass = sm.function(sm.q, sm.eta, sm.v, sm.etad)[0]
+    sizes = sorted(len(b) for b in diagonal_blocks(ca.sparsify(mass).sparsity()))
+    # platform x, y, z (decoupled masses), its rotations, and per chain the slider, two rods
+    # (2 U-joint angles and 4 modal coordinates each): 1 + 2 (2 + 4) = 13
+    assert sizes == [1, 1, 1, 3, 13, 13, 13]
+
+
+def test_symbolic_kkt_solve_matches_lu(stabilised):
+    cs = stabilised
+    sm = cs.mechanism
+    args = [sm.q, sm.eta, sm.v, sm.etad]
+    mass, _, _, jac, _ = sm.function(*args)
+    r_f, r_c = ca.SX.sym("rf", sm.nx), ca.SX.sym("rc", jac.size1())
+    acc, lam = solve_constrained(mass, jac, r_f, r_c)
+    f = ca.Function("f", [*args, r_f, r_c], [acc, lam, mass, jac])
+    op = cs.operating_point(np.array([0.02, -0.01, 0.03]))
+    rng = np.random.default_rng(1)
+    x = op.x.copy()
+    x[cs.idx_v] = rng.normal(size=cs.nv)
+    x[cs.idx_eta] += 1e-4 * rng.normal(size=cs.nf)
+    state = [x[cs.idx_q], x[cs.idx_eta], x[cs.idx_v], x[cs.idx_etad]]
+    rf, rc = rng.normal(size=sm.nx), rng.normal(size=jac.size1())
+    a_n, l_n, m_n, j_n = (np.array(o) for o in f(*state, rf, rc))
+    nc = j_n.shape[0]
+    kkt = np.block([[m_n, -j_n.T], [j_n, np.zeros((nc, nc))]])
+    ref = np.linalg.solve(kkt, np.concatenate([rf, rc]))
+    assert np.max(np.abs(a_n.ravel() - ref[:sm.nx])) <= SOLVE_REL * np.max(np.abs(ref[:sm.nx]))
+    assert np.max(np.abs(l_n.ravel() - ref[sm.nx:])) <= SOLVE_REL * np.max(np.abs(ref[sm.nx:]))
+
+
+def test_explicit_rhs_equals_the_dae_solution(stabilised):
+    cs = stabilised
+    op = cs.operating_point(np.array([-0.03, 0.02, 0.04]))
+    u = op.u.copy()
+    u[:3] += np.array([1e-4, -2e-4, 3e-4])
+    xdot = np.array(cs.rhs(op.x, u)[0]).ravel()
+    ref = cs.state_derivative(op.x, u)
+    assert np.max(np.abs(xdot - ref)) <= SOLVE_REL * np.max(np.abs(ref))
+
+
+def test_rk4_frequency_error_bound():
+    """The constant of the step rule: RK4's phase error at omega h = MAX_OMEGA_H is < 1e-3."""
+    z = 1j * fixed_step.MAX_OMEGA_H
+    amp = 1 + z + z**2 / 2 + z**3 / 6 + z**4 / 24
+    assert abs(np.angle(amp) / fixed_step.MAX_OMEGA_H - 1.0) < 9.5e-4
+    z = 1j * fixed_step.RK4_STABILITY_LIMIT
+    assert abs(1 + z + z**2 / 2 + z**3 / 6 + z**4 / 24) == pytest.approx(1.0, abs=1e-12)
+
+
+def test_substeps_rule_and_errors():
+    rho, dt = 5494.0, 2e-4
+    n = fixed_step.substeps_for(rho, dt)
+    assert n == 2 and rho * dt / n <= fixed_step.MAX_OMEGA_H < rho * dt / (n - 1)
+    assert fixed_step.substeps_for(rho, dt, max_step=5e-5) == 4
+    with pytest.raises(ConfigError, match="max_step"):
+        fixed_step.substeps_for(rho, dt, max_step=1e-3)  # rho h = 5.5: unstable
+    with pytest.raises(ConfigError, match="max_step"):
+        fixed_step.substeps_for(rho, dt, max_step=-1.0)
+
+
+def test_spectral_radius_is_the_fastest_rod_mode(stabilised):
+    rho = fixed_step.spectral_radius(stabilised, stabilised.operating_point(np.zeros(3)))
+    assert 2 * math.pi * 850.0 < rho < 2 * math.pi * 900.0  # second rod bending, ~874 Hz
+
+
+def test_rk4_matches_idas_through_the_cycle(stabilised, cycle):
+    cs = stabilised
+    op, cmd = cycle
+    rk4 = simulate(cs, 0.02, op, cmd, method="rk4")
+    bdf = simulate(cs, 0.02, op, cmd, rtol=1e-8, atol=1e-11)
+    assert rk4.method == "rk4" and rk4.rk4_step == pytest.approx(1e-4)
+    assert np.max(np.abs(rk4.y[:, :3] - bdf.y[:, :3])) < RK4_VS_BDF_M
+    assert np.max(rk4.loop_residual) < 1e-9
+    assert rk4.output("platform_z")[-1] > rk4.output("platform_z")[0]  # lifting
+
+
+def test_rk4_free_vibration_frequency(stabilised):
+    fv = free_vibration(stabilised, stabilised.operating_point(np.zeros(3)), duration=0.03,
+                        method="rk4")
+    assert 590.0 < fv.linear_hz < 600.0  # the symmetric drive mode
+    assert fv.relative_error < FREQUENCY_REL
+    # RK4 adds the numerical decay -ln|R(i omega h)| / h (~0.19 1/s here, on 0.96 1/s of
+    # physical decay): the simulated decay is their sum
+    h = fv.result.rk4_step
+    z = 2j * math.pi * fv.linear_hz * h
+    numerical = -math.log(abs(1 + z + z**2 / 2 + z**3 / 6 + z**4 / 24)) / h
+    assert fv.simulated_decay == pytest.approx(fv.linear_decay + numerical, rel=0.02)
+
+
+def test_compiled_chunk_equals_the_vm_and_is_cached(stabilised, cycle, tmp_path, monkeypatch):
+    monkeypatch.setenv("PINFLEX_CACHE", str(tmp_path))
+    cs = stabilised
+    op, cmd = cycle
+    vm = simulate(cs, 0.004, op, cmd, method="rk4")
+    compiled = simulate(cs, 0.004, op, cmd, method="rk4", jit=True)
+    assert len(list(tmp_path.glob("rk4_chunk_*.so"))) == 1
+    assert np.allclose(compiled.x, vm.x, rtol=1e-12, atol=1e-15)
+
+
+def test_bad_method_options_are_config_errors(stabilised):
+    with pytest.raises(ConfigError, match="method"):
+        simulate(stabilised, 0.001, method="euler")
+    with pytest.raises(ConfigError, match="max_step"):
+        simulate(stabilised, 0.001, max_step=1e-4)
+
+
+def test_cli_simulate_rk4(tmp_path, capsys):
+    traj = tmp_path / "step.toml"
+    traj.write_text('name = "step"\nstart = [0.0, 0.0, 0.0]\ntarget = [0.0, 0.0, 1e-6]\n')
+    out = tmp_path / "out.npz"
+    assert main(["simulate", "--trajectory", str(traj), "--duration", "0.002", "--out",
+                 str(out), "--method", "rk4", "--json"]) == 0
+    import json
+
+    summary = json.loads(capsys.readouterr().out)
+    assert summary["method"] == "rk4"
+    data = np.load(out)
+    assert str(data["method"]) == "rk4" and float(data["rk4_step"]) == pytest.approx(1e-4)
