@@ -133,6 +133,17 @@ def test_rk4_matches_idas_through_the_cycle(stabilised, cycle):
     assert rk4.output("platform_z")[-1] > rk4.output("platform_z")[0]  # lifting
 
 
+def test_loops_stay_closed_through_the_whole_cycle(stabilised, cycle):
+    """The issue's 1e-9 m over the whole pick-and-place cycle (0.5 s; ~2e-12 m seen)."""
+    cs = stabilised
+    op, cmd = cycle
+    traj = trajectory_by_name("pick_and_place", cs.params)
+    res = simulate(cs, traj.duration, op, cmd, method="rk4", sample_rate_hz=5000)
+    assert np.max(res.loop_residual) < 1e-9
+    pose = np.array(traj.sample(res.t)[0])
+    assert np.ptp(res.output("platform_z")) > 0.5 * np.ptp(pose[:, 2])  # it did move
+
+
 def test_rk4_free_vibration_frequency(stabilised):
     fv = free_vibration(stabilised, stabilised.operating_point(np.zeros(3)), duration=0.03,
                         method="rk4")
