@@ -19,7 +19,8 @@ Kinetic energy, with the body twist ``nu = (v, omega)`` in the body frame
     T = 1/2 int rhoA |v + omega x (r + u) + du/dt|^2 dx + 1/2 omega^T J_sec omega,
 
 ``r = (x, 0, 0)``, ``J_sec = rho L diag(J_p, I_y, I_z)``. The integral is a
-Gauss-Legendre sum, so T is an exact finite expression; with q' = (nu, eta')
+Gauss-Legendre sum (taken once, as the shape moments of
+:meth:`FlexibleBody._moments`), so T is an exact finite expression; with q' = (nu, eta')
 it is T = 1/2 q'^T M_b(eta) q'. The body-level equations (Boltzmann-Hamel in
 the quasi-velocities nu, Lagrange in eta) are
 
@@ -70,9 +71,8 @@ class FlexibleLinkSpec:
         damping_ratio: modal damping ratio of the bending modes [-].
         axial_damping_ratio: damping ratio of the axial column [-].
         geometric_stiffening: include the foreshortening ``s(x, eta)``.
-        quadrature_points: Gauss points along the link (default: the fewest, at most
-            ``3 n + 20``, that integrate every shape product of the equations to round-off;
-            see :func:`converged_quadrature_points`).
+        quadrature_points: Gauss points of the shape moments along the link (default
+            ``3 n + 20``, exact to ~1e-15; the equations' cost does not depend on it).
     """
 
     length: float
@@ -164,8 +164,7 @@ class FlexibleBody:
             + (["axial"] if spec.axial_mode else [])
         )
         self.section_inertia = spec.density * L * np.diag([sec.polar, sec.iy, sec.iz])
-        n_q = spec.quadrature_points or converged_quadrature_points(
-            lambda n_points: self._shape_integrals(*gauss_legendre(n_points, 0.0, L)), n)
+        n_q = spec.quadrature_points or 3 * n + 20
         self.quadrature_points = n_q
         self._xq, self._wq = gauss_legendre(n_q, 0.0, L)
         self._build_constants()
@@ -217,21 +216,6 @@ class FlexibleBody:
         f = np.asarray(force_body, dtype=float).reshape(3)
         return f[0] * self.foreshortening_matrix(float(x))
 
-    def _shape_integrals(self, xq: NDArray, wq: NDArray) -> list[NDArray]:
-        """Every kind of product the equations integrate, by one quadrature rule.
-
-        With ``Phi`` the shapes, ``G`` the foreshortening matrices and the axial
-        position ``x``: ``1, x, x^2, Phi, x Phi, Phi Phi, G, x G, Phi G, G G``
-        (the integrands of :meth:`_assemble` are sums of these times coordinates).
-        """
-        phi = self.shape_matrix(xq).reshape(xq.size, -1)
-        g = self.foreshortening_matrix(xq).reshape(xq.size, -1)
-        ones = np.ones((xq.size, 1))
-        xs = xq[:, None]
-        parts = [ones, xs, xs * xs, phi, xs * phi, np.einsum("qi,qj->qij", phi, phi), g,
-                 xs * g, np.einsum("qi,qj->qij", phi, g), np.einsum("qi,qj->qij", g, g)]
-        return [np.einsum("q,q...->...", wq, part) for part in parts]
-
     # ------------------------------------------------------------------ construction
     def _build_constants(self) -> None:
         spec, n, nf = self.spec, self._n, self.nf
@@ -251,92 +235,212 @@ class FlexibleBody:
         self.stiffness_matrix = np.diag(k) if nf else np.zeros((0, 0))
         self.damping_matrix = np.diag(d) if nf else np.zeros((0, 0))
 
-    def _assemble(self, nu: ca.SX, eta: ca.SX, etad: ca.SX) -> tuple[ca.SX, ca.SX, ca.SX]:
-        """Mass matrix M_b(eta), bias h_b and first mass moment c(eta), by quadrature.
+    def _moments(self) -> None:
+        """Mass-weighted shape moments: the only quadrature the equations need (SI units).
 
-        Each Gauss point is a particle of mass w_q rhoA with body-frame velocity
-        V_q = J_q q', J_q = [I, -[p_q]x, Psi_q], Psi_q = dp_q/d eta. Then
-        M_b = sum w rhoA J^T J + J_sec and, by d'Alembert (Kane) with the exact
-        partial velocities, h_b = sum w rhoA J^T (J' q' + omega x V) + omega x J_sec omega,
-        which is identical to the Boltzmann-Hamel / Lagrange equations of T.
-        The sums are written per plane so that only O(n^2) work is done per point.
+        With ``w = rhoA`` Gauss weights, ``phi`` the n bending shapes of a plane (the
+        same in both) and ``G`` the n x n foreshortening matrix, both at the Gauss
+        points: ``m_x = sum w x``, ``m_xx = sum w x^2``, ``phi_1 = sum w phi``,
+        ``phi_x = sum w x phi``, ``phiphi = sum w phi phi^T``, ``g_1 = sum w G``,
+        ``g_x = sum w x G``, ``phig[i] = sum w phi_i G`` and
+        ``gg[a, b, c, d] = sum w G_ab G_cd``. They are computed once, with the
+        rule's full accuracy; the symbolic equations are then polynomial
+        contractions of them, whose cost does not grow with the number of points.
         """
-        n, nf, spec = self._n, self.nf, self.spec
-        stiff = spec.geometric_stiffening and n > 0
+        n = self._n
+        wm = self._wq * self._mu
+        x = self._xq
+        phi = self._phi_q[:, 1, :n]  # (q, n)
+        g = self._g_q[:, :n, :n]  # (q, n, n)
+        self._m = {
+            "x": float(wm @ x), "xx": float(wm @ x**2),
+            "phi_1": wm @ phi, "phi_x": (wm * x) @ phi,
+            "phiphi": np.einsum("q,qi,qj->ij", wm, phi, phi),
+            "g_1": np.einsum("q,qij->ij", wm, g), "g_x": np.einsum("q,qij->ij", wm * x, g),
+            "phig": np.einsum("q,qi,qjk->ijk", wm, phi, g),
+            "gg": np.einsum("q,qab,qcd->abcd", wm, g, g),
+        }
+
+    def _assemble(self, nu: ca.SX, eta: ca.SX, etad: ca.SX) -> tuple[ca.SX, ca.SX, ca.SX]:
+        """Mass matrix M_b(eta), bias h_b and first mass moment c(eta), from the moments.
+
+        Each Gauss point is a particle of mass w rhoA at ``p = (x + a e_a + s, phi.e_y,
+        phi.e_z)`` (``a = x/L`` with the axial column, ``s = -1/2 (e_y^T G e_y +
+        e_z^T G e_z)``) moving with ``udot = (a ed_a - gdot, phi.ed_y, phi.ed_z)``; its
+        partial velocities are ``J = [I, -[p]x, Psi]``, ``Psi = dp/d eta``. Then
+        ``M_b = sum w J^T J + J_sec`` and, by d'Alembert (Kane) with the exact partial
+        velocities, ``h_b = sum w J^T b + omega x J_sec omega`` with the particle's
+        acceleration bias ``b = omega x v + W p + 2 omega x udot - kappa e_x``
+        (``W = omega omega^T - |omega|^2 I``, ``kappa = ed_y^T G ed_y + ed_z^T G ed_z``):
+        identical to the Boltzmann-Hamel / Lagrange equations of T. Every sum over
+        the particles is a polynomial in (eta, etad) whose coefficients are the
+        moments of :meth:`_moments` (particle sums of 1, x, x^2, phi, x phi,
+        phi phi, G, x G, phi G, G G times coordinates).
+        """
+        n, nf, spec, m = self._n, self.nf, self.spec, self._m
         ax = spec.axial_mode
+        length = spec.length
         v, w = nu[:3], nu[3:]
-        ey, ez = eta[:n], eta[n : 2 * n]
-        edy, edz = etad[:n], etad[n : 2 * n]
+        empty = ca.SX(0, 1)
+        ey, ez = (eta[:n], eta[n : 2 * n]) if n else (empty, empty)
+        edy, edz = (etad[:n], etad[n : 2 * n]) if n else (empty, empty)
         ea = eta[2 * n] if ax else 0.0
         eda = etad[2 * n] if ax else 0.0
-        zeros_n = ca.SX.zeros(n)
-        c = ca.SX.zeros(3)
-        pp = ca.SX.zeros(3, 3)
-        m_wy = [ca.SX.zeros(n) for _ in range(3)]  # rows of sum p x Psi, y columns
-        m_wz = [ca.SX.zeros(n) for _ in range(3)]
-        m_wa = ca.SX.zeros(3)
-        row0 = ca.SX.zeros(nf, nf)  # sum w (Psi row 0)(Psi row 0)^T, elastic part
-        f_v, f_w = ca.SX.zeros(3), ca.SX.zeros(3)
-        f_y, f_z = ca.SX.zeros(n), ca.SX.zeros(n)
-        f_a = ca.SX(0.0)
-        for xq, wq, phi_q, g_q in zip(self._xq, self._wq, self._phi_q, self._g_q, strict=True):
-            wm = wq * self._mu
-            phi = ca.DM(phi_q[1, :n])
-            a = xq / spec.length if ax else 0.0
-            if stiff:
-                gb = ca.DM(g_q[:n, :n])
-                gy, gz = ca.mtimes(gb, ey), ca.mtimes(gb, ez)
-                s = -0.5 * (ca.dot(ey, gy) + ca.dot(ez, gz))
-                kappa = ca.dot(edy, ca.mtimes(gb, edy)) + ca.dot(edz, ca.mtimes(gb, edz))
-                gdot = ca.dot(gy, edy) + ca.dot(gz, edz)
-            else:
-                gy = gz = zeros_n
-                s = kappa = gdot = 0.0
-            p = ca.vertcat(xq + a * ea + s, ca.dot(phi, ey), ca.dot(phi, ez))
-            p0, p1, p2 = p[0], p[1], p[2]
-            c += wm * p
-            pp += wm * ca.mtimes(p, p.T)
-            m_wy[0] += wm * (-p2 * phi)
-            m_wy[1] += wm * (-p2 * gy)
-            m_wy[2] += wm * (p0 * phi + p1 * gy)
-            m_wz[0] += wm * (p1 * phi)
-            m_wz[1] += wm * (-p2 * gz - p0 * phi)
-            m_wz[2] += wm * (p1 * gz)
-            if ax:
-                m_wa += wm * a * ca.vertcat(0, p2, -p1)
-            psi0 = ca.vertcat(-gy, -gz, a) if ax else ca.vertcat(-gy, -gz)
-            if stiff or ax:
-                row0 += wm * ca.mtimes(psi0, psi0.T)
-            # velocity and acceleration bias of the particle (body components)
-            udot = ca.vertcat(a * eda - gdot, ca.dot(phi, edy), ca.dot(phi, edz))
-            vel = v + ca.cross(w, p) + udot
-            b = ca.cross(w, udot) + ca.cross(w, vel)
-            b[0] = b[0] - kappa
-            f_v += wm * b
-            f_w += wm * ca.cross(p, b)
-            f_y += wm * (-gy * b[0] + phi * b[1])
-            f_z += wm * (-gz * b[0] + phi * b[2])
-            if ax:
-                f_a += wm * a * b[0]
+        inv_l = 1.0 / length if ax else 0.0  # a = x / L with the axial column, else 0
+        k = 1.0 + ea * inv_l  # p0 = k x + s
+        m0 = self.mass_total
+        mx, mxx = m["x"], m["xx"]
+        phi1, phix, phiphi = ca.DM(m["phi_1"]), ca.DM(m["phi_x"]), ca.DM(m["phiphi"])
+        g1, gx, phig, gg = ca.DM(m["g_1"]), ca.DM(m["g_x"]), m["phig"], m["gg"]
+        phia = phix * inv_l
+
+        def quad(a: ca.DM, u: ca.SX, z: ca.SX) -> ca.SX:
+            return ca.dot(u, ca.mtimes(a, z))
+
+        def phig_vec(u: ca.SX, z: ca.SX) -> ca.SX:
+            """sum w phi (u^T G z): n-vector over the shape index."""
+            return ca.vertcat(*[quad(ca.DM(phig[i]), u, z) for i in range(n)])
+
+        def phig_mat(u: ca.SX) -> ca.SX:
+            """sum w (phi.u) G: n x n."""
+            out = ca.SX.zeros(n, n)
+            for i in range(n):
+                out += u[i] * ca.DM(phig[i])
+            return out
+
+        def gg_mat(u: ca.SX, z: ca.SX) -> ca.SX:
+            """sum w (G u)(G z)^T: n x n."""
+            out = ca.SX.zeros(n, n)
+            for j in range(n):
+                for l in range(n):
+                    out[j, l] = quad(ca.DM(gg[j, :, l, :]), u, z)
+            return out
+
+        def gg_vec(u: ca.SX, y: ca.SX, z: ca.SX) -> ca.SX:
+            """sum w (G u) (y^T G z): n-vector."""
+            return ca.vertcat(*[sum(u[i] * quad(ca.DM(gg[j, i]), y, z) for i in range(n))
+                                for j in range(n)])
+
+        def gg_scalar(u: ca.SX, y: ca.SX, z: ca.SX, r: ca.SX) -> ca.SX:
+            """sum w (u^T G y)(z^T G r)."""
+            return ca.dot(gg_vec(z, u, y), r)  # sum_j (G z)_j ... with G symmetric
+
+        # first moments of p and udot, and the particle sums of s, gdot, kappa
+        s_1 = -0.5 * (quad(g1, ey, ey) + quad(g1, ez, ez))
+        s_x = -0.5 * (quad(gx, ey, ey) + quad(gx, ez, ez))
+        gdot_1 = quad(g1, ey, edy) + quad(g1, ez, edz)
+        kappa_1 = quad(g1, edy, edy) + quad(g1, edz, edz)
+        c = ca.vertcat(k * mx + s_1, ca.dot(phi1, ey), ca.dot(phi1, ez))
+        udot_1 = ca.vertcat(eda * mx * inv_l - gdot_1, ca.dot(phi1, edy), ca.dot(phi1, edz))
+        s_phi = -0.5 * (phig_vec(ey, ey) + phig_vec(ez, ez))  # sum w s phi
+        gy_s = -0.5 * (gg_vec(ey, ey, ey) + gg_vec(ey, ez, ez))  # sum w s G e_y
+        gz_s = -0.5 * (gg_vec(ez, ey, ey) + gg_vec(ez, ez, ez))
+        s_s = 0.25 * (gg_scalar(ey, ey, ey, ey) + 2.0 * gg_scalar(ey, ey, ez, ez)
+                      + gg_scalar(ez, ez, ez, ez))
+        s_gdot = -0.5 * (gg_scalar(ey, ey, ey, edy) + gg_scalar(ey, ey, ez, edz)
+                         + gg_scalar(ez, ez, ey, edy) + gg_scalar(ez, ez, ez, edz))
+        py, pz = phig_mat(ey), phig_mat(ez)  # sum w (phi.e) G
+        # second moments: pp = sum w p p^T and pu = sum w p udot^T
+        p0p1 = k * ca.dot(phix, ey) + ca.dot(s_phi, ey)
+        p0p2 = k * ca.dot(phix, ez) + ca.dot(s_phi, ez)
+        p1p2 = quad(phiphi, ey, ez)
+        pp = ca.vertcat(
+            ca.horzcat(k * k * mxx + 2.0 * k * s_x + s_s, p0p1, p0p2),
+            ca.horzcat(p0p1, quad(phiphi, ey, ey), p1p2),
+            ca.horzcat(p0p2, p1p2, quad(phiphi, ez, ez)),
+        )
+        phi_gdot = phig_vec(ey, edy) + phig_vec(ez, edz)  # sum w phi gdot
+        s_a = -0.5 * (quad(gx, ey, ey) + quad(gx, ez, ez)) * inv_l
+        x_gdot = quad(gx, ey, edy) + quad(gx, ez, edz)
+        pu = ca.vertcat(
+            ca.horzcat(k * eda * mxx * inv_l + eda * s_a - k * x_gdot - s_gdot,
+                       k * ca.dot(phix, edy) + ca.dot(s_phi, edy),
+                       k * ca.dot(phix, edz) + ca.dot(s_phi, edz)),
+            ca.horzcat(eda * ca.dot(phia, ey) - ca.dot(ey, phi_gdot),
+                       quad(phiphi, ey, edy), quad(phiphi, ey, edz)),
+            ca.horzcat(eda * ca.dot(phia, ez) - ca.dot(ez, phi_gdot),
+                       quad(phiphi, ez, edy), quad(phiphi, ez, edz)),
+        )
+        # mass matrix blocks
         jsec = ca.DM(self.section_inertia)
         m_vw = -_skew(c)
         m_ww = ca.trace(pp) * ca.DM.eye(3) - pp + jsec
         m_ve = ca.SX.zeros(3, nf)
         m_we = ca.SX.zeros(3, nf)
+        phi_p0 = k * phix + s_phi  # sum w p0 phi
         if nf:
-            for r in range(3):
-                m_we[r, :n] = m_wy[r].T
-                m_we[r, n : 2 * n] = m_wz[r].T
+            gy_p1 = ca.mtimes(py, ey)  # sum w p1 G e_y
+            m_we[0, :n] = -ca.mtimes(phiphi, ez).T
+            m_we[1, :n] = -ca.mtimes(pz, ey).T
+            m_we[2, :n] = (phi_p0 + gy_p1).T
+            m_we[0, n : 2 * n] = ca.mtimes(phiphi, ey).T
+            m_we[1, n : 2 * n] = (-ca.mtimes(pz, ez) - phi_p0).T
+            m_we[2, n : 2 * n] = ca.mtimes(py, ez).T
             if ax:
-                m_we[:, 2 * n] = m_wa
+                m_we[:, 2 * n] = ca.vertcat(0, ca.dot(phia, ez), -ca.dot(phia, ey))
             m_ve = self._s_bar + self._row0_linear(eta)
+        row0 = ca.SX.zeros(nf, nf)
+        if nf:
+            row0[:n, :n] = gg_mat(ey, ey)
+            row0[:n, n : 2 * n] = gg_mat(ey, ez)
+            row0[n : 2 * n, :n] = gg_mat(ez, ey)
+            row0[n : 2 * n, n : 2 * n] = gg_mat(ez, ez)
+            if ax:
+                ga = gx * inv_l
+                row0[:n, 2 * n] = -ca.mtimes(ga, ey)
+                row0[n : 2 * n, 2 * n] = -ca.mtimes(ga, ez)
+                row0[2 * n, :n] = row0[:n, 2 * n].T
+                row0[2 * n, n : 2 * n] = row0[n : 2 * n, 2 * n].T
+                row0[2 * n, 2 * n] = mxx * inv_l**2
+        row0 = ca.tril(row0) + ca.tril(row0, False).T  # symmetric to the last bit
         m_ee = ca.DM(self._phi_gram) + row0
         mass = ca.vertcat(
-            ca.horzcat(self.mass_total * ca.DM.eye(3), m_vw, m_ve),
+            ca.horzcat(m0 * ca.DM.eye(3), m_vw, m_ve),
             ca.horzcat(m_vw.T, m_ww, m_we),
             ca.horzcat(m_ve.T, m_we.T, m_ee),
         )
-        f_e = ca.vertcat(f_y, f_z, f_a) if ax else ca.vertcat(f_y, f_z)
+        # bias: b = beta + W p + 2 Omega udot - kappa e_x summed against the partial velocities
+        beta = ca.cross(w, v)
+        wmat = ca.mtimes(w, w.T) - ca.dot(w, w) * ca.DM.eye(3)
+        omega = _skew(w)
+        kappa_p = ca.vertcat(  # sum w kappa p_1, sum w kappa p_2
+            ca.dot(ey, phig_vec(edy, edy) + phig_vec(edz, edz)),
+            ca.dot(ez, phig_vec(edy, edy) + phig_vec(edz, edz)),
+        )
+        f_v = m0 * beta + ca.mtimes(wmat, c) + 2.0 * ca.mtimes(omega, udot_1)
+        f_v[0] = f_v[0] - kappa_1
+        f_w = (ca.cross(c, beta) + ca.cross(ca.mtimes(pp, w), w)
+               + 2.0 * (w * ca.trace(pu) - ca.mtimes(pu.T, w))
+               - ca.vertcat(0, kappa_p[1], -kappa_p[0]))
+        if nf:
+            # sum w phi p_r, sum w phi udot_r (columns r = 0, 1, 2)
+            phi_p = ca.horzcat(phi_p0, ca.mtimes(phiphi, ey), ca.mtimes(phiphi, ez))
+            phi_u = ca.horzcat(eda * phia - phi_gdot, ca.mtimes(phiphi, edy),
+                               ca.mtimes(phiphi, edz))
+            f_e = []
+            for e_t, g_s, row in ((ey, gy_s, 1), (ez, gz_s, 2)):
+                g_e = ca.mtimes(g1, e_t)  # sum w G e
+                g_p = ca.horzcat(k * ca.mtimes(gx, e_t) + g_s, ca.mtimes(py, e_t),
+                                 ca.mtimes(pz, e_t))  # sum w (G e) p_r
+                g_u = ca.horzcat(eda * ca.mtimes(gx, e_t) * inv_l
+                                 - gg_vec(e_t, ey, edy) - gg_vec(e_t, ez, edz),
+                                 ca.mtimes(phig_mat(edy), e_t), ca.mtimes(phig_mat(edz), e_t))
+                g_k = gg_vec(e_t, edy, edy) + gg_vec(e_t, edz, edz)  # sum w (G e) kappa
+                b0 = (beta[0] * g_e + ca.mtimes(g_p, wmat[0, :].T)
+                      + 2.0 * ca.mtimes(g_u, omega[0, :].T) - g_k)
+                b_row = (beta[row] * phi1 + ca.mtimes(phi_p, wmat[row, :].T)
+                         + 2.0 * ca.mtimes(phi_u, omega[row, :].T))
+                f_e.append(-b0 + b_row)
+            if ax:
+                a_p = ca.vertcat(k * mxx * inv_l + s_a, ca.dot(phia, ey), ca.dot(phia, ez))
+                a_u = ca.vertcat(eda * mxx * inv_l**2 - x_gdot * inv_l, ca.dot(phia, edy),
+                                 ca.dot(phia, edz))
+                a_k = (quad(gx, edy, edy) + quad(gx, edz, edz)) * inv_l
+                f_e.append(beta[0] * mx * inv_l + ca.dot(wmat[0, :].T, a_p)
+                           + 2.0 * ca.dot(omega[0, :].T, a_u) - a_k)
+            f_e = ca.vertcat(*f_e)
+        else:
+            f_e = ca.SX(0, 1)
         bias = ca.vertcat(f_v, f_w + ca.cross(w, ca.mtimes(jsec, w)), f_e)
         return mass, bias, c
 
@@ -349,6 +453,7 @@ class FlexibleBody:
     def _build_functions(self) -> None:
         nf = self.nf
         wm = self._wq * self._mu
+        self._moments()
         self._s_bar = ca.DM(np.einsum("q,qij->ij", wm, self._phi_q))
         self._g_bar = np.einsum("q,qij->ij", wm, self._g_q)
         gram = np.einsum("q,qri,qrj->ij", wm, self._phi_q[:, 1:, :], self._phi_q[:, 1:, :])
@@ -526,35 +631,6 @@ class FlexibleBody:
         out = self._drive_res_fast(nu, nudot, g_body, eta, etad, etadd)
         dr = out.reshape(self.nf, 2 * self.nf, order="F")
         return -np.linalg.solve(m_ee, dr)
-
-
-QUADRATURE_TOLERANCE = 1e-14
-"""Relative agreement of the shape integrals with the reference rule (3 n + 20 points)."""
-
-
-def converged_quadrature_points(integrals, n_modes: int) -> int:
-    """The fewest Gauss points whose shape integrals match ``3 n + 20`` points to round-off.
-
-    Args:
-        integrals: ``n_points -> list of arrays`` (the integrals by that rule).
-        n_modes: modes per plane ``n``.
-
-    The integrands are smooth (trigonometric and hyperbolic shapes and their
-    products), so Gauss-Legendre converges exponentially: for two pinned-pinned
-    modes 16 points reach 1e-14, free-free shapes need more. The reference rule
-    ``3 n + 20`` is the upper bound and the result when nothing smaller agrees.
-    """
-    reference_points = 3 * n_modes + 20
-    if n_modes == 0:
-        return reference_points
-    reference = integrals(reference_points)
-    scale = [max(float(np.max(np.abs(r))), 1e-300) for r in reference]
-    for n_points in range(2 * n_modes + 6, reference_points, 2):
-        trial = integrals(n_points)
-        if all(float(np.max(np.abs(t - r))) <= QUADRATURE_TOLERANCE * sc
-               for t, r, sc in zip(trial, reference, scale, strict=True)):
-            return n_points
-    return reference_points
 
 
 class BufferedFunction:

@@ -92,13 +92,15 @@ def test_zero_modes_gives_pinocchio_rigid_body(section) -> None:
 
 
 # ---------------------------------------------------------------- 2. consistency
+@pytest.mark.parametrize(("modes", "axial"), [(3, True), (2, False), (0, True)])
 @pytest.mark.parametrize("stiffening", [True, False])
 @pytest.mark.parametrize("boundary", ["clamped-free", "pinned-pinned", "free-free"])
-def test_assembly_equals_brute_force_lagrangian(boundary: str, stiffening: bool) -> None:
-    """Structured M_b, h_b equal AD of the brute-force quadrature Lagrangian."""
-    body = FlexibleBody(
-        rod(boundary=boundary, modes_per_plane=3, axial_mode=True, geometric_stiffening=stiffening)
-    )
+def test_assembly_equals_brute_force_lagrangian(boundary: str, stiffening: bool, modes: int,
+                                                axial: bool) -> None:
+    """Structured M_b, h_b (moment contractions) equal AD of the brute-force quadrature
+    Lagrangian at independent Gauss points (also without bending modes: axial only)."""
+    body = FlexibleBody(rod(boundary=boundary, modes_per_plane=modes, axial_mode=axial,
+                            geometric_stiffening=stiffening))
     ref = reference_lagrangian(body)
     rng = np.random.default_rng(1)
     for _ in range(3):
