@@ -298,32 +298,32 @@ class FlexibleBody:
             return ca.dot(u, ca.mtimes(a, z))
 
         def phig_vec(u: ca.SX, z: ca.SX) -> ca.SX:
-            """sum w phi (u^T G z): n-vector over the shape index."""
+            """The particle sum of phi (u^T G z): n-vector over the shape index."""
             return ca.vertcat(*[quad(ca.DM(phig[i]), u, z) for i in range(n)])
 
         def phig_mat(u: ca.SX) -> ca.SX:
-            """sum w (phi.u) G: n x n."""
+            """The particle sum of (phi.u) G: n x n."""
             out = ca.SX.zeros(n, n)
             for i in range(n):
                 out += u[i] * ca.DM(phig[i])
             return out
 
         def gg_mat(u: ca.SX, z: ca.SX) -> ca.SX:
-            """sum w (G u)(G z)^T: n x n."""
+            """The particle sum of (G u)(G z)^T: n x n."""
             out = ca.SX.zeros(n, n)
             for j in range(n):
-                for l in range(n):
-                    out[j, l] = quad(ca.DM(gg[j, :, l, :]), u, z)
+                for k in range(n):
+                    out[j, k] = quad(ca.DM(gg[j, :, k, :]), u, z)
             return out
 
         def gg_vec(u: ca.SX, y: ca.SX, z: ca.SX) -> ca.SX:
-            """sum w (G u) (y^T G z): n-vector."""
+            """The particle sum of (G u) (y^T G z): n-vector."""
             return ca.vertcat(*[sum(u[i] * quad(ca.DM(gg[j, i]), y, z) for i in range(n))
                                 for j in range(n)])
 
         def gg_scalar(u: ca.SX, y: ca.SX, z: ca.SX, r: ca.SX) -> ca.SX:
-            """sum w (u^T G y)(z^T G r)."""
-            return ca.dot(gg_vec(z, u, y), r)  # sum_j (G z)_j ... with G symmetric
+            """The particle sum of (u^T G y)(z^T G r)."""
+            return ca.dot(gg_vec(z, u, y), r)  # = sum w (r^T G z)(u^T G y), G symmetric
 
         # first moments of p and udot, and the particle sums of s, gdot, kappa
         s_1 = -0.5 * (quad(g1, ey, ey) + quad(g1, ez, ez))
