@@ -53,6 +53,9 @@ Parameters with exact partials (:data:`EXACT_KEYS`, robot-file keys):
   (gravity) and ``dK/dp`` (gravity Hessian) are Pinocchio's CRBA, generalized
   gravity and its derivatives on a model holding only the derivative inertias.
 
+- :data:`UNSEEN_KEYS` (winding, supply, torque constant, friction, rod damping,
+  controller gains): not part of the undamped mechanical subsystem; zero.
+
 No exact key moves the closures or the platform position at fixed coordinates
 (``dJ/dp = dphi/dp = dpos/dp = 0``). Units: derivatives are per unit of the
 parameter (SI); eigenvalues ``w^2`` in rad^2/s^2.
@@ -86,7 +89,13 @@ ROD_KEYS = ("rod.youngs_modulus", TUBE_AT_FIXED_MASS)
 MASS_KEYS = ("platform.mass", "slider.mass")
 """Body masses: mass matrix and gravity linear in them."""
 
-EXACT_KEYS = DRIVE_KEYS + ROD_KEYS + MASS_KEYS
+UNSEEN_KEYS = ("drive.winding_inductance", "drive.winding_resistance", "drive.supply_voltage",
+               "drive.torque_constant", "drive.friction", "rod.damping_ratio", "control.kpp",
+               "control.kpv", "control.tiv")
+"""Keys outside the undamped mechanical subsystem (electrics, damping, controller): M, K and J
+do not depend on them, so their sensitivities are exactly zero."""
+
+EXACT_KEYS = DRIVE_KEYS + ROD_KEYS + MASS_KEYS + UNSEEN_KEYS
 """Keys with exact (analytic + CasADi) sensitivities; all others need differences."""
 
 _BODIES = {"platform.mass": ("platform",), "slider.mass": ("slider_1", "slider_2", "slider_3")}
@@ -200,7 +209,7 @@ class ExactSensitivity:
             self._rod_partials(key, mass, stiff, force)
         elif key in MASS_KEYS:
             self._body_mass_partials(key, mass, stiff, force)
-        else:
+        elif key not in UNSEEN_KEYS:
             raise ConfigError(f"'{key}' has no exact sensitivities; the keys with them are "
                               f"{', '.join(EXACT_KEYS)}", key=key)
         return Partials(key, mass, stiff, force)
@@ -365,6 +374,7 @@ __all__ = [
     "EXACT_KEYS",
     "MASS_KEYS",
     "ROD_KEYS",
+    "UNSEEN_KEYS",
     "TUBE_AT_FIXED_MASS",
     "EquilibriumShift",
     "ExactSensitivity",

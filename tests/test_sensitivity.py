@@ -185,3 +185,17 @@ def test_methods_and_errors():
     assert set(sensitivity_methods(EXACT_KEYS, exact=False).values()) == {"central differences"}
     with pytest.raises(ConfigError, match="geometry.rod_spacing"):
         _exact(BASE, HOME).partials("geometry.rod_spacing")
+
+
+def test_keys_outside_the_mechanical_subsystem_do_not_move_its_modes():
+    """UNSEEN_KEYS: a 20 % change leaves the mechanical matrices (hence every mode) unchanged,
+    and their exact sensitivities are zero."""
+    from pinflex.calibration import platform_z_modes
+    from pinflex.sensitivity import UNSEEN_KEYS
+
+    f0 = platform_z_modes(BASE, OFF_CENTRE).frequencies_hz
+    for key in UNSEEN_KEYS:
+        changed = with_parameters(BASE, {key: 1.2 * parameter_value(BASE, key)})
+        assert np.array_equal(platform_z_modes(changed, OFF_CENTRE).frequencies_hz, f0), key
+    _, dfdp = sensitivities(BASE, list(UNSEEN_KEYS), OFF_CENTRE)
+    assert np.all(dfdp == 0.0)
