@@ -228,7 +228,19 @@ def _held(values: np.ndarray, t) -> tuple[np.ndarray, np.ndarray]:
     return np.tile(values, (n, 1)), np.zeros((n, values.size))
 
 
-_INTEGRATORS: dict[tuple, ca.Function] = {}
+_INTEGRATORS: dict[tuple, tuple[CoupledSystem, ca.Function]] = {}
+"""The last integrator built, with its system (held, so that its id cannot be reused)."""
+
+
+def _cached(key: tuple, cs: CoupledSystem) -> ca.Function | None:
+    entry = _INTEGRATORS.get(key)
+    return entry[1] if entry is not None and entry[0] is cs else None
+
+
+def _remember(key: tuple, cs: CoupledSystem, fun: ca.Function) -> ca.Function:
+    _INTEGRATORS.clear()
+    _INTEGRATORS[key] = (cs, fun)
+    return fun
 
 METHODS = ("bdf", "rk4")
 """Integration methods of :func:`simulate`."""
@@ -237,11 +249,10 @@ METHODS = ("bdf", "rk4")
 def _fixed_step_integrator(cs: CoupledSystem, dt: float, n: int, substeps: int,
                            jit: bool) -> ca.Function:
     key = ("rk4", id(cs), dt, n, substeps, jit)
-    fun = _INTEGRATORS.get(key)
+    fun = _cached(key, cs)
     if fun is None:
-        fun = fixed_step.rk4_chunk(cs, dt, n, substeps, jit, cache_directory())
-        _INTEGRATORS.clear()
-        _INTEGRATORS[key] = fun
+        fun = _remember(key, cs, fixed_step.rk4_chunk(cs, dt, n, substeps, jit,
+                                                      cache_directory()))
     return fun
 
 
@@ -252,8 +263,8 @@ def cache_directory() -> Path:
 
 def _integrator(cs: CoupledSystem, dt: float, n: int, rtol: float, atol: float,
                 jit: bool) -> ca.Function:
-    key = (id(cs), dt, n, rtol, atol, jit)
-    fun = _INTEGRATORS.get(key)
+    key = ("bdf", id(cs), dt, n, rtol, atol, jit)
+    fun = _cached(key, cs)
     if fun is not None:
         return fun
     nu = cs.n_inputs
@@ -279,9 +290,7 @@ def _integrator(cs: CoupledSystem, dt: float, n: int, rtol: float, atol: float,
         fun = _compiled_integrator(problem, grid, opts)
     else:
         fun = ca.integrator("coupled_sim", "idas", problem, 0.0, grid, opts)
-    _INTEGRATORS.clear()
-    _INTEGRATORS[key] = fun
-    return fun
+    return _remember(key, cs, fun)
 
 
 def _compiled_integrator(problem: dict, grid: list[float], opts: dict) -> ca.Function:
@@ -351,8 +360,9 @@ def simulate(
         sample_rate_hz: output samples per second [Hz].
         rtol: IDAS relative tolerance.
         atol: IDAS absolute tolerance (SI units of each state).
-        jit: compile the DAE to C (about a minute once per robot, sample rate and
-            tolerances, cached on disk by :func:`cache_directory`; then ~30x faster).
+        jit: compile the equations to C, once per robot, sample rate and method settings,
+            cached on disk by :func:`cache_directory` (bdf: about a minute, then ~30x
+            faster; rk4: about 5 s, then ~15x faster).
         progress: called as ``progress(t_done, duration)`` after each chunk.
         method: ``"bdf"`` (IDAS on the DAE, error-controlled by ``rtol``/``atol``) or
             ``"rk4"`` (fixed-step explicit, :mod:`pinflex.fixed_step`: every linear mode's
