@@ -136,14 +136,12 @@ class MechanicalModes:
         held = pose is not None
         if held and self.tracked_link is None:
             raise ConfigError("a pose needs a tracked link: MechanicalModes(mech, tracked_link=...)")
-        na = self.n_act if held else 0
         q = np.asarray(q_guess, float).copy()
         eta = np.zeros(mech.nf)
         lam = np.zeros(nc) if lam_guess is None else np.asarray(lam_guess, float).copy()
         force = np.zeros(self.n_act) if force_guess is None else np.asarray(force_guess, float)
         force = force.copy() if held else np.zeros(self.n_act)
         sel = self.selection
-        n_rows = nx + nc + (3 if held else 0)
         norm = np.inf
         redundant: bool | None = None
         for it in range(max_iterations + 1):
@@ -157,13 +155,7 @@ class MechanicalModes:
                 break
             if norm <= EQUILIBRIUM_TOLERANCE:
                 return Equilibrium(q, eta, lam, force, it, norm, t)
-            kkt = np.zeros((n_rows, nx + nc + na))
-            kkt[:nx, :nx] = t.hessian
-            kkt[:nx, nx : nx + nc] = -t.jacobian.T
-            kkt[nx : nx + nc, :nx] = t.jacobian
-            if held:
-                kkt[:nx, nx + nc :] = -sel
-                kkt[nx + nc :, :nx] = t.position_jacobian
+            kkt = self.static_kkt(t, held)
             if redundant is None:
                 redundant = nc > 0 and np.linalg.matrix_rank(t.jacobian) < nc
             if redundant or not held:
@@ -180,6 +172,23 @@ class MechanicalModes:
             f"the static equilibrium did not converge in {max_iterations} Newton iterations "
             f"(force residual {norm:.3g} N)"
         )
+
+    def static_kkt(self, terms: StaticTerms, held: bool) -> np.ndarray:
+        """Jacobian of the static balance in (dx, dlambda[, df]) (the Newton matrix).
+
+        Rows ``grad V - J^T lambda - S f`` (nx), ``phi`` (nc) and, with the pose ``held``,
+        the tracked link's position (3); columns x, lambda and the actuator forces f.
+        """
+        nx, nc = self.mech.nx, self.mech.n_constraints
+        na = self.n_act if held else 0
+        kkt = np.zeros((nx + nc + (3 if held else 0), nx + nc + na))
+        kkt[:nx, :nx] = terms.hessian
+        kkt[:nx, nx : nx + nc] = -terms.jacobian.T
+        kkt[nx : nx + nc, :nx] = terms.jacobian
+        if held:
+            kkt[:nx, nx + nc :] = -self.selection
+            kkt[nx + nc :, :nx] = terms.position_jacobian
+        return kkt
 
     # ------------------------------------------------------------------ modes
     def matrices(self, eq: Equilibrium) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:

@@ -294,13 +294,8 @@ class ExactSensitivity:
     def equilibrium_shift(self, partials: Partials) -> EquilibriumShift:
         """(x', lambda', f') from the implicit function theorem (module docstring)."""
         t, nx = self.terms, self.nx
-        nc, na = t.jacobian.shape[0], self.n_act
-        kkt = np.zeros((nx + nc + 3, nx + nc + na))
-        kkt[:nx, :nx] = t.hessian
-        kkt[:nx, nx : nx + nc] = -t.jacobian.T
-        kkt[:nx, nx + nc :] = -self.selection
-        kkt[nx : nx + nc, :nx] = t.jacobian
-        kkt[nx + nc :, :nx] = t.position_jacobian
+        nc = t.jacobian.shape[0]
+        kkt = self.delta.mechanical_modes.static_kkt(t, held=True)
         rhs = -np.concatenate([partials.force, np.zeros(nc + 3)])
         square = kkt.shape[0] == kkt.shape[1]
         if square and (nc == 0 or np.linalg.matrix_rank(t.jacobian) == nc):
