@@ -21,27 +21,24 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from pinflex.delta.kinematics import DeltaKinematics
-from pinflex.fileio import atomic_write_text
 from pinflex.params import DeltaParameters
-from pinflex.rigid.extension import Actuator, Extension, LoopClosure
+from pinflex.rigid.extension import Actuator, Extension
 from pinflex.rigid.geometry import universal_angles as universal_joint_angles
 from pinflex.rigid.urdf_parts import (
-    PLATFORM_JOINTS,
     SIDES,
+    ChainExtension,
     actuator_parameters,
+    delta_extension,
     floating_platform,
     origin,
-    rod_declaration,
     rod_name,
     universal_rod,
     urdf_text,
+    write_urdf_text,
 )
 
 if TYPE_CHECKING:  # imported where a URDF is built (trimesh behind it costs ~0.9 s)
     import yourdfpy
-
-PLATFORM_LINK = "platform"
-"""Name of the platform link (the end effector)."""
 
 RAIL_HEIGHT = 0.6
 """Drawn length of a rail [m] (visual only)."""
@@ -173,52 +170,24 @@ def build_urdf(params: DeltaParameters) -> yourdfpy.URDF:
 
 def build_extension(params: DeltaParameters) -> Extension:
     """The pinflex extension of the Delta: closures, drives, flexible rods, home configuration."""
-    g = params.geometry
     kin = DeltaKinematics(params)
-    closures, actuators, flexible = [], [], []
-    reference: dict[str, tuple[float, ...]] = {}
     home = np.zeros(3)
     sliders = kin.inverse(home)
     chords = kin.chords(home)
-    drive = params.drive
-    for i in range(3):
-        n = i + 1
-        u = params.radial_units[i]
-        t = params.tangential_units[i]
-        actuators.append(
+    chains = [
+        ChainExtension(
             Actuator(
-                name=f"drive_{n}",
-                joint=f"slider_{n}",
-                parameters=actuator_parameters(drive, params.control),
+                name=f"drive_{i + 1}",
+                joint=f"slider_{i + 1}",
+                parameters=actuator_parameters(params.drive, params.control),
                 measure="joint",  # the paper's position loop measures the slider height s
-            )
+            ),
+            float(sliders[i]),
+            universal_angles(params, i, chords[i]),
         )
-        reference[f"slider_{n}"] = (float(sliders[i]),)
-        u1, u2 = universal_angles(params, i, chords[i])
-        for side, sign in SIDES:
-            rod = rod_name(n, side)
-            anchor = g.platform_radius * u + sign * g.rod_spacing / 2.0 * t
-            closures.append(
-                LoopClosure(
-                    name=f"loop_{n}{side}",
-                    link1=rod,
-                    xyz1=(g.rod_length, 0.0, 0.0),
-                    link2="platform",
-                    xyz2=tuple(float(v) for v in anchor),  # type: ignore[arg-type]
-                )
-            )
-            reference[f"{rod}_u1"] = (u1,)
-            reference[f"{rod}_u2"] = (u2,)
-            flexible.append(rod_declaration(params, rod))
-    for name, _, _ in PLATFORM_JOINTS:
-        reference[name] = (0.0,)
-    return Extension(
-        loop_closures=tuple(closures),
-        actuators=tuple(actuators),
-        flexible_links=tuple(flexible),
-        reference_configuration=reference,
-        end_effector=PLATFORM_LINK,
-    )
+        for i in range(3)
+    ]
+    return delta_extension(params, chains, home)
 
 
 def urdf_string(params: DeltaParameters) -> str:
@@ -228,6 +197,4 @@ def urdf_string(params: DeltaParameters) -> str:
 
 def write_urdf(params: DeltaParameters, path: str | Path) -> Path:
     """Write the Delta's URDF to ``path`` atomically; returns the path."""
-    path = Path(path)
-    atomic_write_text(path, urdf_string(params))
-    return path
+    return write_urdf_text(urdf_string(params), path)

@@ -10,13 +10,25 @@ homogeneous transforms, lengths in m, masses in kg.
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
+from pathlib import Path
 from typing import Any
 
 import numpy as np
 import yourdfpy
 from lxml import etree
 
-from pinflex.rigid.extension import Extension, FlexibleLinkDecl, append_extension
+from pinflex.fileio import atomic_write_text
+from pinflex.rigid.extension import (
+    Actuator,
+    Extension,
+    FlexibleLinkDecl,
+    LoopClosure,
+    append_extension,
+)
+
+PLATFORM_LINK = "platform"
+"""Name of the platform link (the end effector) of the Deltas' trees."""
 
 PLATFORM_JOINTS = (
     ("platform_x", "prismatic", (1, 0, 0)),
@@ -126,7 +138,7 @@ def floating_platform(
     """
     links.append(
         yourdfpy.Link(
-            name="platform",
+            name=PLATFORM_LINK,
             inertial=yourdfpy.Inertial(
                 origin=np.eye(4), mass=params.platform.mass, inertia=params.platform_inertia
             ),
@@ -146,8 +158,8 @@ def floating_platform(
     )
     parent = "world"
     for name, kind, axis in PLATFORM_JOINTS:
-        child = "platform" if name == PLATFORM_JOINTS[-1][0] else f"{name}_link"
-        if child != "platform":
+        child = PLATFORM_LINK if name == PLATFORM_JOINTS[-1][0] else f"{name}_link"
+        if child != PLATFORM_LINK:
             links.append(yourdfpy.Link(name=child))
         joints.append(
             yourdfpy.Joint(
@@ -177,6 +189,68 @@ def rod_declaration(params: Any, rod: str) -> FlexibleLinkDecl:
     )
 
 
+@dataclass(frozen=True)
+class ChainExtension:
+    """What the extension says of one chain of a Delta's tree.
+
+    Attributes:
+        actuator: its drive.
+        position: the actuated joint's position [m or rad] in the reference configuration.
+        angles: its rods' universal-joint ``(u1, u2)`` [rad] in the reference configuration.
+        links: flexible links of the chain besides its rods (declared after them).
+    """
+
+    actuator: Actuator
+    position: float
+    angles: tuple[float, float]
+    links: tuple[FlexibleLinkDecl, ...] = ()
+
+
+def delta_extension(params: Any, chains: list[ChainExtension], pose: np.ndarray) -> Extension:
+    """The extension of a Delta's tree, its reference configuration at the platform ``pose``.
+
+    Chain by chain (``chains[i]`` is chain ``i + 1``): its drive; each rod's loop,
+    closed at the rod's far end ``(L_b, 0, 0)`` in its chord frame on the platform's
+    joint centre ``r u_i +- (d/2) t_i``; the rods declared flexible
+    (:func:`rod_declaration`), then the chain's other flexible links. The platform
+    (the end effector) on :data:`PLATFORM_JOINTS` at ``pose`` [m] with no rotation.
+
+    Args:
+        params: robot parameters with ``geometry`` (``platform_radius``, ``rod_spacing``,
+            ``rod_length`` [m]), ``radial_units``, ``tangential_units`` and the rod's tables.
+        chains: the three chains.
+        pose: the platform's position [m] in the reference configuration.
+    """
+    g = params.geometry
+    closures: list[LoopClosure] = []
+    flexible: list[FlexibleLinkDecl] = []
+    reference: dict[str, tuple[float, ...]] = {}
+    for i, chain in enumerate(chains):
+        u, t = params.radial_units[i], params.tangential_units[i]
+        reference[chain.actuator.joint] = (chain.position,)
+        for side, sign in SIDES:
+            rod = rod_name(i + 1, side)
+            anchor = g.platform_radius * u + sign * g.rod_spacing / 2.0 * t
+            closures.append(
+                LoopClosure(name=f"loop_{i + 1}{side}", link1=rod,
+                            xyz1=(g.rod_length, 0.0, 0.0), link2=PLATFORM_LINK,
+                            xyz2=tuple(float(v) for v in anchor))  # type: ignore[arg-type]
+            )  # fmt: skip
+            reference[f"{rod}_u1"] = (chain.angles[0],)
+            reference[f"{rod}_u2"] = (chain.angles[1],)
+            flexible.append(rod_declaration(params, rod))
+        flexible.extend(chain.links)
+    for (name, _, _), value in zip(PLATFORM_JOINTS, (*pose, 0.0, 0.0, 0.0), strict=True):
+        reference[name] = (float(value),)
+    return Extension(
+        loop_closures=tuple(closures),
+        actuators=tuple(chain.actuator for chain in chains),
+        flexible_links=tuple(flexible),
+        reference_configuration=reference,
+        end_effector=PLATFORM_LINK,
+    )
+
+
 def actuator_parameters(drive: Any, control: Any) -> dict[str, float]:
     """The ``<pinflex:actuator>`` attributes of a drive and a control table (dataclasses)."""
     out = {k: float(getattr(drive, k)) for k in drive.__dataclass_fields__}
@@ -192,3 +266,8 @@ def urdf_text(model: yourdfpy.URDF, extension: Extension) -> str:
     etree.indent(root, space="  ")
     text = etree.tostring(root, xml_declaration=True, encoding="utf-8", pretty_print=True)
     return text.decode("utf-8")
+
+
+def write_urdf_text(text: str, path: str | Path) -> Path:
+    """Write a URDF's text to ``path`` atomically; returns the path."""
+    return atomic_write_text(path, text)

@@ -22,26 +22,19 @@ from pathlib import Path
 import numpy as np
 import yourdfpy
 
-from pinflex.fileio import atomic_write_text
 from pinflex.params_rotary import RotaryDeltaParameters
-from pinflex.rigid.extension import Actuator, Extension, FlexibleLinkDecl, LoopClosure
+from pinflex.rigid import urdf_parts
+from pinflex.rigid.extension import Actuator, Extension, FlexibleLinkDecl
 from pinflex.rigid.geometry import universal_angles
 from pinflex.rigid.urdf_parts import (
     CYLINDER_Z_TO_X,
-    PLATFORM_JOINTS,
     SIDES,
-    actuator_parameters,
     floating_platform,
     origin,
-    rod_declaration,
     rod_name,
     universal_rod,
-    urdf_text,
 )
 from pinflex.rotary.kinematics import RotaryDeltaKinematics
-
-PLATFORM_LINK = "platform"
-"""Name of the platform link (the end effector)."""
 
 UNIVERSAL_IN_ARM = np.array([[0.0, 0.0, -1.0], [0.0, -1.0, 0.0], [-1.0, 0.0, 0.0]]).T
 """The universal joint's first frame in the arm frame, columns x' = -z, y' = t = -y, z' = -x."""
@@ -188,54 +181,29 @@ def build_urdf(params: RotaryDeltaParameters) -> yourdfpy.URDF:
 
 def build_extension(params: RotaryDeltaParameters) -> Extension:
     """The pinflex extension: closures, revolute drives, flexible rods, end effector, home."""
-    g = params.geometry
     kin = RotaryDeltaKinematics(params)
     home = params.home_pose
     arms = kin.inverse(home)
     chords = kin.chords(home, arms)
-    closures, actuators, flexible = [], [], []
-    reference: dict[str, tuple[float, ...]] = {}
-    for i in range(3):
-        n = i + 1
-        u, t = params.radial_units[i], params.tangential_units[i]
-        actuators.append(
-            Actuator(name=f"drive_{n}", joint=arm_joint(n),
-                     parameters=actuator_parameters(params.drive, params.control),
-                     measure="motor_encoder")
-        )  # fmt: skip
-        reference[arm_joint(n)] = (float(arms[i]),)
-        u1, u2 = universal_angles(universal_frame(params, i, float(arms[i])), chords[i])
-        for side, sign in SIDES:
-            rod = rod_name(n, side)
-            anchor = g.platform_radius * u + sign * g.rod_spacing / 2.0 * t
-            closures.append(
-                LoopClosure(name=f"loop_{n}{side}", link1=rod, xyz1=(g.rod_length, 0.0, 0.0),
-                            link2=PLATFORM_LINK,
-                            xyz2=tuple(float(v) for v in anchor))  # type: ignore[arg-type]
-            )  # fmt: skip
-            reference[f"{rod}_u1"] = (u1,)
-            reference[f"{rod}_u2"] = (u2,)
-            flexible.append(rod_declaration(params, rod))
-        if params.arm.flexible:
-            flexible.append(arm_declaration(params, n))
-    for (name, _, _), value in zip(PLATFORM_JOINTS, (*home, 0.0, 0.0, 0.0), strict=True):
-        reference[name] = (float(value),)
-    return Extension(
-        loop_closures=tuple(closures),
-        actuators=tuple(actuators),
-        flexible_links=tuple(flexible),
-        reference_configuration=reference,
-        end_effector=PLATFORM_LINK,
-    )
+    chains = [
+        urdf_parts.ChainExtension(
+            Actuator(name=f"drive_{i + 1}", joint=arm_joint(i + 1),
+                     parameters=urdf_parts.actuator_parameters(params.drive, params.control),
+                     measure="motor_encoder"),
+            float(arms[i]),
+            universal_angles(universal_frame(params, i, float(arms[i])), chords[i]),
+            (arm_declaration(params, i + 1),) if params.arm.flexible else (),
+        )
+        for i in range(3)
+    ]  # fmt: skip
+    return urdf_parts.delta_extension(params, chains, home)
 
 
 def urdf_string(params: RotaryDeltaParameters) -> str:
     """The complete URDF text of the rotary Delta, pinflex extension included."""
-    return urdf_text(build_urdf(params), build_extension(params))
+    return urdf_parts.urdf_text(build_urdf(params), build_extension(params))
 
 
 def write_urdf(params: RotaryDeltaParameters, path: str | Path) -> Path:
     """Write the rotary Delta's URDF to ``path`` atomically; returns the path."""
-    path = Path(path)
-    atomic_write_text(path, urdf_string(params))
-    return path
+    return urdf_parts.write_urdf_text(urdf_string(params), path)
