@@ -8,57 +8,45 @@ closed-form kinematics (checked against the general Newton assembly).
 
 from __future__ import annotations
 
-from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
-import pinocchio as pin
 
 from pinflex._display import html_table, short_repr, vector
 from pinflex.delta.kinematics import DeltaKinematics
-from pinflex.delta.urdf import (
-    PLATFORM_JOINTS,
-    PLATFORM_LINK,
-    SIDES,
-    rod_name,
-    universal_angles,
-    universal_frame,
-    urdf_string,
-)
+from pinflex.delta.urdf import universal_angles, universal_frame, urdf_string
 from pinflex.exceptions import ConfigError
-from pinflex.flexible.robot import ParallelRobot
+from pinflex.flexible.closed_form import ClosedFormDelta
+from pinflex.flexible.robot import RobotStatics
 from pinflex.params import DeltaParameters, load_parameters
 from pinflex.rigid.assembly import AssemblyResult
-from pinflex.rigid.geometry import as_point
 from pinflex.rigid.model import RobotModel
-from pinflex.rigid.statics import HoldingSignals
+from pinflex.rigid.urdf_parts import PLATFORM_JOINTS, PLATFORM_LINK, SIDES, rod_name
 
 
-@dataclass(frozen=True)
-class DeltaStatics:
-    """Static equilibrium of the Delta at a platform pose."""
+class DeltaStatics(RobotStatics):
+    """Static equilibrium of the Delta at a platform pose, with the Delta's names.
 
-    pose: np.ndarray  # [m]
-    sliders: np.ndarray  # [m]
-    slider_forces: np.ndarray  # [N], exerted by the drives on the sliders, positive up
-    drives: tuple[HoldingSignals, ...]
-    rod_forces: np.ndarray  # [N], (6, 3) closure force on each rod's platform end, world axes
-    residual: float  # [N]
+    ``sliders`` [m], ``slider_forces`` [N] (exerted by the drives on the sliders,
+    positive up) and ``rod_forces`` [N] ((6, 3), the closure force on each rod's
+    platform end, world axes) are :class:`RobotStatics`' ``actuators``,
+    ``actuator_forces`` and ``constraint_forces``.
+    """
 
     @property
-    def motor_currents(self) -> np.ndarray:
-        """Holding currents [A]."""
-        return np.array([d.current for d in self.drives])
+    def sliders(self) -> np.ndarray:
+        """Slider heights [m]."""
+        return self.actuators
 
     @property
-    def motor_voltages(self) -> np.ndarray:
-        """Holding armature voltages [V]."""
-        return np.array([d.voltage for d in self.drives])
+    def slider_forces(self) -> np.ndarray:
+        """Forces [N] exerted by the drives on the sliders, positive up."""
+        return self.actuator_forces
 
     @property
-    def gear_torques(self) -> np.ndarray:
-        """Gearbox output torques [N m]."""
-        return np.array([d.gear_torque for d in self.drives])
+    def rod_forces(self) -> np.ndarray:
+        """(6, 3) closure force [N] on each rod's platform end, world axes."""
+        return self.constraint_forces
 
     @property
     def rod_names(self) -> list[str]:
@@ -83,7 +71,7 @@ class DeltaStatics:
         return drives + rods
 
 
-class Delta(ParallelRobot):
+class Delta(ClosedFormDelta):
     """A linear Delta built from its parameters.
 
     Not thread-safe: it owns Pinocchio ``Data`` and CasADi evaluation buffers; use one
@@ -102,29 +90,12 @@ class Delta(ParallelRobot):
         self._repr = short_repr("Delta", rod_modes_per_plane=self.params.rod.modes_per_plane,
                                 rod_length=f"{self.params.geometry.rod_length:g} m")
         self.kinematics = DeltaKinematics(self.params)
-        super().__init__(
-            RobotModel(urdf_string(self.params), source="<generated linear Delta>"), PLATFORM_LINK
-        )
-        model = self.robot.model
-        self._platform_q = np.array(
-            [self.robot.joint_q_slice(name).start for name, _, _ in PLATFORM_JOINTS]
-        )
+        super().__init__(RobotModel(urdf_string(self.params), source="<generated linear Delta>"))
         self._platform_v = np.array(
             [self.robot.joint_v_slice(name).start for name, _, _ in PLATFORM_JOINTS]
         )
-        self._slider_q = self.robot.actuated_q
         self._slider_v = self.robot.actuated_v
         self._uframes = [universal_frame(self.params, i) for i in range(3)]
-        self._rod_q = [
-            [
-                (
-                    model.joints[model.getJointId(f"{rod_name(i + 1, s)}_u1")].idx_q,
-                    model.joints[model.getJointId(f"{rod_name(i + 1, s)}_u2")].idx_q,
-                )
-                for s, _ in SIDES
-            ]
-            for i in range(3)
-        ]
 
     def __repr__(self) -> str:
         return self._repr
@@ -150,46 +121,20 @@ class Delta(ParallelRobot):
         return self.params.lumped_load_inertia
 
     # ----------------------------------------------------------- kinematics
-    def configuration(self, pose: np.ndarray) -> np.ndarray:
-        """Tree configuration q for a platform position [m] (closed form)."""
-        pose = as_point(pose, "pose")
-        sliders = self.kinematics.inverse(pose)
-        return self._configuration(pose, sliders)
-
     def configuration_from_sliders(self, sliders: np.ndarray) -> np.ndarray:
         """Tree configuration q for slider heights [m] (closed form)."""
-        pose = self.kinematics.forward(sliders)
-        return self._configuration(pose, np.asarray(sliders, dtype=float))
+        return self.configuration_from_actuators(sliders)
 
-    def configuration_from_actuators(self, values: np.ndarray) -> np.ndarray:
-        """Tree configuration q for slider heights [m] (closed form)."""
-        return self.configuration_from_sliders(values)
-
-    def _configuration(self, pose: np.ndarray, sliders: np.ndarray) -> np.ndarray:
-        q = pin.neutral(self.robot.model)
-        q[self._slider_q] = sliders
+    def universal_angles(
+        self, pose: np.ndarray, actuators: np.ndarray
+    ) -> list[tuple[float, float]]:
+        """The universal joints' ``(u1, u2)`` [rad] of each chain at a platform position [m]."""
         chords = self.kinematics.chords(pose)
-        for i in range(3):
-            u1, u2 = universal_angles(self.params, i, chords[i], self._uframes[i])
-            for iq1, iq2 in self._rod_q[i]:
-                q[iq1] = u1
-                q[iq2] = u2
-        q[self._platform_q] = np.concatenate([pose, np.zeros(3)])
-        return q
-
-    def actuator_motion(
-        self, pose: np.ndarray, velocity: np.ndarray, acceleration: np.ndarray
-    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Slider heights and their rates along a platform motion (closed form, (n, 3) each)."""
-        return self.kinematics.inverse_motion(pose, velocity, acceleration)
-
-    def pose_of(self, q: np.ndarray) -> np.ndarray:
-        """Platform position [m] in a configuration."""
-        return np.asarray(q)[self._platform_q][:3].copy()
+        return [universal_angles(self.params, i, chords[i], self._uframes[i]) for i in range(3)]
 
     def sliders_of(self, q: np.ndarray) -> np.ndarray:
         """Slider heights [m] in a configuration."""
-        return np.asarray(q)[self._slider_q].copy()
+        return self.actuators_of(q)
 
     def assemble_sliders(
         self, sliders: np.ndarray, q_guess: np.ndarray | None = None
@@ -208,3 +153,6 @@ class Delta(ParallelRobot):
         st = self.robot_statics(pose, elastic)
         return DeltaStatics(st.pose, st.actuators, st.actuator_forces, st.drives,
                             st.constraint_forces, st.residual)
+
+
+__all__ = ["PLATFORM_LINK", "Delta", "DeltaStatics"]
