@@ -1,7 +1,9 @@
-r"""Independent finite-element model of the rotary (Clavel) Delta's mechanical subsystem.
+r"""Independent finite-element model of the rotary (Clavel) Delta, mechanism and servo loops.
 
 A validation oracle for pinflex's modal analysis of the robot fixed in
-``docs/spec/rotary-delta.md``. It imports nothing from pinflex: the
+``docs/spec/rotary-delta.md``, and (:class:`CoupledFE`, :func:`lumped_response`)
+for its coupled system: the mechanism with the spec's drives and cascade
+controllers, hand-assembled. It imports nothing from pinflex: the
 parameters (:class:`RotaryDeltaSpec`), the closed-form kinematics, the statics
 and the finite-element model are all written here with numpy/scipy.
 
@@ -89,6 +91,11 @@ that loads and constraints see, the stiffness is
 5.  Gear springs: exact quadratic. Holding torques, platform weight: constant
     loads, no stiffness (the platform's centre of mass is its reference point).
 
+Damping (``FEMatrices.damping``): the spec's modal ratio on each rod's own
+pinned-pinned bending modes (its deflection relative to its chord, see
+:func:`rod_own_mode_damping`); the motors' viscous friction is added by
+:class:`CoupledFE`. The flexible arms' own modes are left undamped here.
+
 Neglected (documented): static sag of rods and arms (micrometres; the members
 are linearised about their straight reference lines), rotary inertia of tube
 sections, rod torsion.
@@ -121,8 +128,8 @@ _GAUSS_W = np.array([5.0, 8.0, 5.0]) / 18.0
 class RotaryDeltaSpec:
     """Every parameter of the rotary Delta spec (SI units), defaults as in the spec.
 
-    The electrical, control and damping constants are carried for completeness;
-    the mechanical oracle does not use them.
+    The electrical, control and damping constants serve the coupled oracle
+    (:class:`CoupledFE`, :func:`lumped_response`); the mechanical modes do not use them.
     """
 
     # geometry
@@ -152,7 +159,7 @@ class RotaryDeltaSpec:
     gear_ratio: float = 0.04  # n: output speed / motor speed
     gear_stiffness: float = 3.0e4  # k_g at the gearbox output [N m/rad]
     gravity: float = 9.81  # [m/s^2], along -z
-    # carried for completeness, not used here
+    # the coupled oracle's: damping, electrics, control
     damping_ratio: float = 0.005  # modal, each link's own bending modes
     winding_inductance: float = 2.6e-3  # L_w [H]
     winding_resistance: float = 0.9  # R_a [ohm]
@@ -646,6 +653,8 @@ class FEMatrices:
     arms: list[np.ndarray]
     rods: list[np.ndarray]
     statics: Statics
+    damping: np.ndarray  # each rod's own bending modes at spec.damping_ratio [N m s]
+    platform_map: np.ndarray  # (3, ndof): the platform translation dp = platform_map @ q
 
 
 @dataclass(frozen=True)
@@ -720,6 +729,7 @@ class FERotaryDelta:
         ndof = rod0 + 6 * nr
         kg = np.zeros((ndof, ndof))
         mg = np.zeros((ndof, ndof))
+        cg = np.zeros((ndof, ndof))
         arm_cols = [np.arange(arm0 + i * n_arm, arm0 + (i + 1) * n_arm) for i in range(3)]
         rod_cols = [np.arange(rod0 + j * nr, rod0 + (j + 1) * nr) for j in range(6)]
 
@@ -793,6 +803,8 @@ class FERotaryDelta:
         # ---- rods
         ei = sp.rod_bending_stiffness * self.rod_bending_scale
         ea_rod = None if rigid_axial else sp.rod_axial_stiffness
+        rel, c_rel = rod_own_mode_damping(ei, sp.rod_mass_per_length, sp.rod_length, n,
+                                          sp.damping_ratio)
         chord_rows = []
         for j, rod in enumerate(rr):
             q = rod.frame
@@ -818,16 +830,19 @@ class FERotaryDelta:
                 chord_rows.append(tm[nd - 5] - tm[0])
             _add_congruent(kg, tm, k_rod)
             _add_congruent(mg, tm, m_rod)
+            _add_congruent(cg, rel @ tm, c_rel)
             # rod-end load on the platform point turning with dphi
             kg[9:12, 9:12] += load_rotation_stiffness(-st.platform_forces[j], rod.arm)
 
         theta_idx, motor_idx = np.arange(3), np.arange(3, 6)
         plat_idx: np.ndarray | None = np.arange(6, 12)
+        platform_map = np.eye(ndof)[6:9]
         if rigid_axial:
             c = np.array(chord_rows)
             keep = np.r_[0:6, 12:ndof]
             zp = -np.linalg.solve(c[:, 6:12], c[:, keep])  # dplat = zp @ q_kept
-            kg, mg = (_eliminate(a, keep, np.arange(6, 12), zp) for a in (kg, mg))
+            kg, mg, cg = (_eliminate(a, keep, np.arange(6, 12), zp) for a in (kg, mg, cg))
+            platform_map = zp[:3]
             plat_idx = None
             arm_cols = [a - 6 for a in arm_cols]
             rod_cols = [r - 6 for r in rod_cols]
@@ -840,6 +855,8 @@ class FERotaryDelta:
             arm_cols if sp.arm_flexible else [],
             rod_cols,
             st,
+            0.5 * (cg + cg.T),
+            platform_map,
         )
 
     def modes(
@@ -885,6 +902,43 @@ class FERotaryDelta:
         return res.frequencies_hz
 
 
+def rod_own_mode_damping(
+    ei: float, mu: float, length: float, n: int, zeta: float
+) -> tuple[np.ndarray, np.ndarray]:
+    """Modal damping ``zeta`` on a rod's own pinned-pinned bending modes, in its FE DOFs.
+
+    The rod's own deflection is its transverse motion relative to its chord:
+    ``v_rel(s) = v(s) - ((1 - s/L) v_H + (s/L) v_K)`` and the slopes less the chord's
+    rotation ``(v_K - v_H)/L`` (the same in w). Its own modes are those of the rod
+    pinned at both ends (no prestress); each gets ``2 zeta omega_k`` per unit modal mass:
+    ``C_rel = M Phi diag(2 zeta omega) Phi^T M`` (``Phi`` mass-normalised).
+
+    Returns:
+        ``(rel, c_rel)``: the map from the rod's local nodal DOFs (``NODE_DOFS`` per
+        node) to its own-deflection DOFs, and the damping in those [N s/m].
+    """
+    nd = NODE_DOFS * (n + 1)
+    k, m = beam_matrices(ei, None, mu, length, n, 0.0, 0.0)
+    own = [NODE_DOFS * k_ + d for k_ in range(n + 1) for d in (1, 2, 3, 4)
+           if not ((k_ == 0 or k_ == n) and d in (1, 2))]
+    rel = np.zeros((len(own), nd))
+    top, bottom = 0, NODE_DOFS * n
+    for row, dof in enumerate(own):
+        node, d = divmod(dof, NODE_DOFS)
+        rel[row, dof] = 1.0
+        if d in (1, 2):  # translation: less the chord's, linear along the rod
+            xi = node / n
+            rel[row, top + d] -= 1.0 - xi
+            rel[row, bottom + d] -= xi
+        else:  # slope: less the chord's rotation
+            rel[row, bottom + d - 2] -= 1.0 / length
+            rel[row, top + d - 2] += 1.0 / length
+    kr, mr = k[np.ix_(own, own)], m[np.ix_(own, own)]
+    lam, phi = scipy.linalg.eigh(kr, mr)
+    mphi = mr @ phi
+    return rel, mphi @ np.diag(2.0 * zeta * np.sqrt(lam)) @ mphi.T
+
+
 def _add_congruent(glob: np.ndarray, tm: np.ndarray, local: np.ndarray) -> None:
     """Add tm^T local tm to glob, touching only the columns tm uses."""
     cols = np.flatnonzero(np.any(tm != 0.0, axis=0))
@@ -900,6 +954,133 @@ def _eliminate(a: np.ndarray, keep: np.ndarray, slave: np.ndarray, zs: np.ndarra
 
 def _skew(v: np.ndarray) -> np.ndarray:
     return np.array([[0.0, -v[2], v[1]], [v[2], 0.0, -v[0]], [-v[1], v[0], 0.0]])
+
+
+# ------------------------------------------------------------------ coupled
+class CoupledFE:
+    """The FE mechanism with the spec's drives and cascade controllers, hand-assembled.
+
+    Per chain ``i`` (Laplace variable ``s``; ``E`` picks the motor angle ``th_m_i``):
+
+    * mechanism: ``(s^2 M + s C + K) q = P^T F + E (K_t I - b_m s th_m)``, ``P`` the
+      platform translation map, ``F`` the platform force [N];
+    * armature: ``(L_w s + R_a) I = U - K_t s th_m``;
+    * velocity PI: ``U = k_pv (1 + 1/(T_iv s)) (W_ref - s th_m)``;
+    * position P on the motor encoder: ``W_ref = k_pp (theta_ref - n th_m)``.
+
+    The frequency response solves that complex system at each frequency; the
+    poles are the eigenvalues of the same equations in first-order form
+    (states ``q, dq/dt, I`` and the PI integral ``int e dt``).
+
+    Args:
+        fe: the mechanical FE model (its spec carries the drive and control constants).
+        pose: platform position [m].
+    """
+
+    def __init__(self, fe: FERotaryDelta, pose: np.ndarray) -> None:
+        self.spec = sp = fe.spec
+        self.fm = fm = fe.matrices(np.asarray(pose, float))
+        ndof = fm.stiffness.shape[0]
+        self.ndof = ndof
+        self.select = np.zeros((ndof, 3))
+        self.select[fm.motor, np.arange(3)] = 1.0
+        self.friction = fm.damping + sp.motor_friction * self.select @ self.select.T
+
+    def _pi(self, s: complex) -> complex:
+        sp = self.spec
+        return sp.velocity_gain * (1.0 + 1.0 / (sp.velocity_integral_time * s))
+
+    def frequency_response(
+        self, freqs_hz: np.ndarray, inputs: list[str], outputs: list[str]
+    ) -> np.ndarray:
+        """H(j 2 pi f), shape ``(len(outputs), len(inputs), len(freqs_hz))``.
+
+        Inputs ``platform_force_x|y|z`` [N] and ``position_ref_i`` [rad]; outputs
+        ``platform_x|y|z`` [m], ``arm_i`` [rad] and ``motor_speed_i`` [rad/s].
+        """
+        sp, fm, e = self.spec, self.fm, self.select
+        n, nq = sp.gear_ratio, self.ndof
+        rhs = np.zeros((nq + 3, len(inputs)), complex)
+        ref = np.zeros(len(inputs), bool)
+        for col, name in enumerate(inputs):
+            kind, _, index = name.rpartition("_")
+            if kind == "platform_force":
+                rhs[:nq, col] = fm.platform_map["xyz".index(index)]
+            elif kind == "position_ref":
+                rhs[nq + int(index) - 1, col] = 1.0
+                ref[col] = True
+            else:
+                raise ValueError(f"unknown input {name!r}")
+        picks, speed = np.zeros((len(outputs), nq)), np.zeros(len(outputs), bool)
+        for row, name in enumerate(outputs):
+            kind, _, index = name.rpartition("_")
+            if kind == "platform":
+                picks[row] = fm.platform_map["xyz".index(index)]
+            elif kind in ("arm", "motor_speed"):
+                picks[row, (fm.theta if kind == "arm" else fm.motor)[int(index) - 1]] = 1.0
+                speed[row] = kind == "motor_speed"
+            else:
+                raise ValueError(f"unknown output {name!r}")
+        out = np.empty((len(outputs), len(inputs), len(freqs_hz)), complex)
+        for k, f in enumerate(np.asarray(freqs_hz, float)):
+            s = 2j * np.pi * f
+            c = self._pi(s)
+            a = np.zeros((nq + 3, nq + 3), complex)
+            a[:nq, :nq] = s * s * fm.mass + s * self.friction + fm.stiffness
+            a[:nq, nq:] = -sp.torque_constant * e
+            a[nq:, :nq] = (sp.torque_constant * s + c * (sp.position_gain * n + s)) * e.T
+            a[nq:, nq:] = (sp.winding_inductance * s + sp.winding_resistance) * np.eye(3)
+            b = rhs.copy()
+            b[:, ref] *= c * sp.position_gain  # the reference enters the armature equation
+            y = picks @ np.linalg.solve(a, b)[:nq]
+            y[speed] *= s
+            out[:, :, k] = y
+        return out
+
+    def poles(self) -> np.ndarray:
+        """Closed-loop eigenvalues [1/s] (states q, dq/dt, I, int e dt)."""
+        sp, fm, e = self.spec, self.fm, self.select
+        nq, n = self.ndof, sp.gear_ratio
+        kpv, tiv, kpp = sp.velocity_gain, sp.velocity_integral_time, sp.position_gain
+        minv = np.linalg.inv(fm.mass)
+        a = np.zeros((2 * nq + 6, 2 * nq + 6))
+        q, v, i, z = (slice(0, nq), slice(nq, 2 * nq), slice(2 * nq, 2 * nq + 3),
+                      slice(2 * nq + 3, 2 * nq + 6))
+        a[q, v] = np.eye(nq)
+        a[v, q] = -minv @ fm.stiffness
+        a[v, v] = -minv @ self.friction
+        a[v, i] = sp.torque_constant * minv @ e
+        # e = -kpp n th_m - w_m (no reference); U = kpv (e + z / tiv)
+        de_dq, de_dv = -kpp * n * e.T, -e.T
+        lw = sp.winding_inductance
+        a[i, q] = kpv * de_dq / lw
+        a[i, v] = (kpv * de_dv - sp.torque_constant * e.T) / lw
+        a[i, i] = -sp.winding_resistance / lw * np.eye(3)
+        a[i, z] = kpv / (tiv * lw) * np.eye(3)
+        a[z, q], a[z, v] = de_dq, de_dv
+        return np.linalg.eigvals(a)
+
+
+def lumped_response(
+    spec: RotaryDeltaSpec, freqs_hz: np.ndarray, output: str
+) -> np.ndarray:
+    """The spec's servo loop without the mechanism, ``n^2 J_load`` at the motor.
+
+    From ``position_ref_i`` [rad] to ``arm_i`` [rad] or ``motor_speed_i`` [rad/s]:
+    ``(J s + b_m) W = K_t I``, ``(L_w s + R_a) I = U - K_t W``,
+    ``U = k_pv (1 + 1/(T_iv s)) (k_pp (theta_ref - n W/s) - W)``; ``arm = n W / s``.
+    """
+    s = 2j * np.pi * np.asarray(freqs_hz, float)
+    sp = spec
+    j = sp.rotor_inertia + sp.gear_ratio**2 * sp.lumped_load_inertia
+    c = sp.velocity_gain * (1.0 + 1.0 / (sp.velocity_integral_time * s))
+    plant = sp.torque_constant / ((j * s + sp.motor_friction)
+                                  * (sp.winding_inductance * s + sp.winding_resistance)
+                                  + sp.torque_constant**2)  # W / U
+    # W = plant c (kpp (ref - n W / s) - W)  ->  W / ref
+    w = plant * c * sp.position_gain / (1.0 + plant * c * (1.0 + sp.position_gain
+                                                             * sp.gear_ratio / s))
+    return w if output.startswith("motor_speed") else sp.gear_ratio * w / s
 
 
 POSES = {
