@@ -1,42 +1,46 @@
-"""The report's figures: one function per figure, data in, PNG out (Agg canvas, atomic writes).
+"""The report's figures: one function per figure, data in, matplotlib ``Figure`` out.
 
 Every figure has a title, axis labels with units and a legend; frequency axes
 are logarithmic, as are magnitudes and spectral densities (the field's habit).
-No function changes matplotlib's global state.
+Each function builds its figure on its own Agg canvas (laid out, ready to show in a
+notebook or to save) and changes no global state of matplotlib; the report writes
+it with :func:`pinflex.plotting.save_figure` at :data:`DPI` (atomic).
 """
 
 from __future__ import annotations
 
-import io
 from collections.abc import Sequence
-from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
-from pinflex.fileio import atomic_write_bytes
 from pinflex.linear.bode import unwrapped_phase_deg
 from pinflex.motion.shaping import SensitivityCurve
+from pinflex.plotting import new_figure
 from pinflex.report.studies import LoopResponse, PlatformFRF, Spectrum, StepResult, Sweep
+
+if TYPE_CHECKING:
+    from matplotlib.figure import Figure
 
 DPI = 110
 """Resolution of the PNG files [dots per inch]."""
 
 
-def _figure(rows: int = 1, height: float = 4.2, sharex: bool = True):
-    from matplotlib.backends.backend_agg import FigureCanvasAgg
-    from matplotlib.figure import Figure
+WIDTH_IN = 7.5
+"""Width of every figure [inches]."""
 
-    fig = Figure(figsize=(7.5, height))
-    FigureCanvasAgg(fig)
+
+def _figure(rows: int = 1, height: float = 4.2, sharex: bool = True):
+    """A figure of ``rows`` stacked axes, ``height`` [inches] high."""
+    fig = new_figure(WIDTH_IN, height)
     axes = fig.subplots(rows, 1, sharex=sharex, squeeze=False)[:, 0]
     return fig, axes
 
 
-def _save(fig, path: str | Path) -> Path:
+def _done(fig: Figure) -> Figure:
+    """The finished figure, laid out (labels inside the canvas)."""
     fig.tight_layout()
-    buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=DPI)
-    return atomic_write_bytes(path, buf.getvalue())
+    return fig
 
 
 def _label_bode(ax_m, ax_p, title: str, magnitude: str) -> None:
@@ -53,8 +57,7 @@ def _db(h: np.ndarray) -> np.ndarray:
     return 20.0 * np.log10(np.maximum(np.abs(h), 1e-300))
 
 
-def loop_frequency_responses(responses: Sequence[LoopResponse], path: str | Path,
-                             title: str) -> Path:
+def loop_frequency_responses(responses: Sequence[LoopResponse], title: str) -> Figure:
     """Figures 14 and 17: closed-loop Bode diagrams without the mechanism, one curve per set."""
     fig, (ax_m, ax_p) = _figure(2, 6.0)
     for r in responses:
@@ -68,11 +71,10 @@ def loop_frequency_responses(responses: Sequence[LoopResponse], path: str | Path
     _label_bode(ax_m, ax_p, title, "magnitude [dB]")
     for ax in (ax_m, ax_p):
         ax.legend(fontsize=8)
-    return _save(fig, path)
+    return _done(fig)
 
 
-def step_responses(steps: Sequence[StepResult], path: str | Path, title: str,
-                   ylabel: str) -> Path:
+def step_responses(steps: Sequence[StepResult], title: str, ylabel: str) -> Figure:
     """Figures 15 and 18: unit step responses with the coupled mechanism."""
     fig, (ax,) = _figure(1, 4.2)
     for s in steps:
@@ -88,10 +90,10 @@ def step_responses(steps: Sequence[StepResult], path: str | Path, title: str,
     ax.set_title(title)
     ax.grid(True, alpha=0.3)
     ax.legend(fontsize=8)
-    return _save(fig, path)
+    return _done(fig)
 
 
-def step_spectra(spectra: Sequence[Spectrum], path: str | Path, title: str, unit: str) -> Path:
+def step_spectra(spectra: Sequence[Spectrum], title: str, unit: str) -> Figure:
     """Figures 16 and 19: Welch PSDs of the (dimensionless) step responses, peaks marked."""
     fig, (ax,) = _figure(1, 4.2)
     for s in spectra:
@@ -104,10 +106,10 @@ def step_spectra(spectra: Sequence[Spectrum], path: str | Path, title: str, unit
     ax.set_title(title)
     ax.grid(True, which="both", alpha=0.3)
     ax.legend(fontsize=8)
-    return _save(fig, path)
+    return _done(fig)
 
 
-def sweep_signal(sweep: Sweep, path: str | Path) -> Path:
+def sweep_signal(sweep: Sweep) -> Figure:
     """Figure 20: the swept-sine force on the platform and the platform's z response."""
     fig, (ax_f, ax_z) = _figure(2, 5.5)
     ax_f.plot(sweep.t, sweep.force, lw=0.4, label=f"force, {sweep.amplitude:g} N, "
@@ -124,11 +126,11 @@ def sweep_signal(sweep: Sweep, path: str | Path) -> Path:
     for ax in (ax_f, ax_z):
         ax.grid(True, alpha=0.3)
         ax.legend(fontsize=8, loc="upper left")
-    return _save(fig, path)
+    return _done(fig)
 
 
-def platform_frf(frf: PlatformFRF, path: str | Path, eigen_hz: Sequence[float],
-                 paper: dict[str, Sequence[float]], title: str) -> Path:
+def platform_frf(frf: PlatformFRF, eigen_hz: Sequence[float],
+                 paper: dict[str, Sequence[float]], title: str) -> Figure:
     """Figure 21: the platform's z FRF with its resonances, eigenvalues and the paper's values."""
     fig, (ax_m, ax_p) = _figure(2, 6.0)
     keep = frf.freqs_hz > 0
@@ -150,10 +152,10 @@ def platform_frf(frf: PlatformFRF, path: str | Path, eigen_hz: Sequence[float],
                          if k == 0 else None)
     _label_bode(ax_m, ax_p, title, "compliance [m/N]")
     ax_m.legend(fontsize=7)
-    return _save(fig, path)
+    return _done(fig)
 
 
-def platform_spectra(frfs: Sequence[PlatformFRF], path: str | Path, title: str) -> Path:
+def platform_spectra(frfs: Sequence[PlatformFRF], title: str) -> Figure:
     """Figures 23 and 24: PSD of the platform's z under unit white-noise force, one panel a set."""
     fig, axes = _figure(len(frfs), 2.4 * len(frfs) + 0.8)
     for ax, frf, tag in zip(axes, frfs, "abcdefgh", strict=False):
@@ -168,11 +170,11 @@ def platform_spectra(frfs: Sequence[PlatformFRF], path: str | Path, title: str) 
         ax.legend(fontsize=7, loc="lower left")
     axes[0].set_title(title)
     axes[-1].set_xlabel("frequency [Hz]")
-    return _save(fig, path)
+    return _done(fig)
 
 
-def calibrated_frfs(frfs: Sequence[tuple[str, PlatformFRF]], path: str | Path,
-                    targets: dict[str, Sequence[float]]) -> Path:
+def calibrated_frfs(frfs: Sequence[tuple[str, PlatformFRF]],
+                    targets: dict[str, Sequence[float]]) -> Figure:
     """The platform z FRF of the reference and the calibrated robots, with the target pairs."""
     fig, (ax,) = _figure(1, 4.5)
     for label, frf in frfs:
@@ -191,11 +193,10 @@ def calibrated_frfs(frfs: Sequence[tuple[str, PlatformFRF]], path: str | Path,
     ax.set_title("Calibrated robots: platform z FRF against the paper's frequency pairs")
     ax.grid(True, which="both", alpha=0.3)
     ax.legend(fontsize=7)
-    return _save(fig, path)
+    return _done(fig)
 
 
-def shaper_sensitivity(curves: Sequence[SensitivityCurve], path: str | Path,
-                       title: str) -> Path:
+def shaper_sensitivity(curves: Sequence[SensitivityCurve], title: str) -> Figure:
     """Residual vibration of a shaper against the frequency error of each shaped mode."""
     fig, (ax,) = _figure(1, 4.2)
     for c in curves:
@@ -207,7 +208,7 @@ def shaper_sensitivity(curves: Sequence[SensitivityCurve], path: str | Path,
     ax.set_title(title)
     ax.grid(True, which="both", alpha=0.3)
     ax.legend(fontsize=8)
-    return _save(fig, path)
+    return _done(fig)
 
 
 __all__ = [

@@ -30,6 +30,7 @@ from pinflex.coupled.system import CoupledSystem
 from pinflex.exceptions import ConfigError
 from pinflex.fileio import atomic_write_text, json_text, jsonable
 from pinflex.params import DeltaParameters
+from pinflex.plotting import save_figure
 from pinflex.report import figures, studies, trends
 from pinflex.report.paper import (
     DEVIATION_20SIM_ADAMS,
@@ -193,7 +194,7 @@ def run_report(params: DeltaParameters, out_dir: str | Path, resolution: str = "
     files: list[str] = []
 
     def fig(name: str, func, *args) -> None:
-        func(*args[:1], out / name, *args[1:])
+        save_figure(func(*args), out / name, dpi=figures.DPI)
         files.append(name)
 
     # ---- Figures 14, 17
