@@ -30,6 +30,8 @@ CASES = {
     "import pinflex": ["-c", "import pinflex"],
     "pinflex --help": ["-m", "pinflex.cli.main", "--help"],
     "pinflex --version": ["-m", "pinflex.cli.main", "--version"],
+    **{f"pinflex {name} --help": ["-m", "pinflex.cli.main", name, "--help"]
+       for name in ("modes", "simulate", "frf", "map", "tune", "shape")},
     "pinflex.Delta (first use: Pinocchio, CasADi)": ["-c", "import pinflex; pinflex.Delta"],
 }
 
@@ -40,7 +42,8 @@ def _env(root: Path) -> dict[str, str]:
     return env
 
 
-BASELINE_CASES = ("python (interpreter alone)", "import pinflex", "pinflex --help")
+BASELINE_CASES = ("python (interpreter alone)", "import pinflex", "pinflex --help",
+                  *(name for name in CASES if name.endswith(" --help") and name != "pinflex --help"))
 """The cases that an older tree can run too (``--version`` came with issue 16)."""
 
 

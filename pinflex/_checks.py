@@ -3,17 +3,22 @@
 Every check takes ``(name, value, ...)``, returns the value converted (``float``
 or ``int``) and raises :class:`~pinflex.exceptions.ConfigError` carrying ``name``
 as its key, with a message of the form ``"<name> = <value>: must be <rule>"``.
+Numbers are recognised by the :mod:`numbers` ABCs (NumPy registers its scalars
+there), so the scalar checks do not import NumPy (``pinflex tune --help`` checks its
+defaults with them without loading it); the vector checks import it when called.
 """
 
 from __future__ import annotations
 
 import math
+import numbers
 from collections.abc import Sequence
-from typing import Any
-
-import numpy as np
+from typing import TYPE_CHECKING, Any
 
 from pinflex.exceptions import ConfigError
+
+if TYPE_CHECKING:
+    import numpy as np
 
 
 def fail(name: str, value: Any, rule: str) -> None:
@@ -23,7 +28,7 @@ def fail(name: str, value: Any, rule: str) -> None:
 
 def finite(name: str, value: Any) -> float:
     """``value`` as a float; it must be a finite real number (not a bool)."""
-    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, float, np.number)):
+    if isinstance(value, bool) or not isinstance(value, numbers.Real):
         fail(name, value, "must be a finite number")
     number = float(value)
     if not math.isfinite(number):
@@ -67,7 +72,7 @@ def in_range(name: str, value: Any, low: float, high: float, *, open_low: bool =
 
 def whole_number(name: str, value: Any, minimum: int = 0, maximum: int | None = None) -> int:
     """``value`` as an int; it must be a whole number (not a bool) in [minimum, maximum]."""
-    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, np.integer)):
+    if isinstance(value, bool) or not isinstance(value, numbers.Integral):
         fail(name, value, f"must be a whole number >= {minimum}")
     number = int(value)
     if number < minimum:
@@ -86,6 +91,8 @@ def real_vector(name: str, value: Any, size: int, unit: str) -> np.ndarray:
         ConfigError: ``value`` is a string, ``None``, complex, not numeric, or has
             another number of entries.
     """
+    import numpy as np
+
     if value is None or isinstance(value, (str, bytes)):
         raise ConfigError(f"{name} = {value!r}: expected {size} numbers [{unit}]", key=name)
     try:
@@ -108,6 +115,8 @@ def finite_vector(name: str, value: Any, size: int, unit: str) -> np.ndarray:
     Raises:
         ConfigError: as :func:`real_vector`, or an entry is NaN or infinite.
     """
+    import numpy as np
+
     arr = real_vector(name, value, size, unit)
     if not np.all(np.isfinite(arr)):
         raise ConfigError(f"{name} = {arr.tolist()!r}: every entry must be finite [{unit}]",

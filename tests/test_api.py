@@ -78,3 +78,46 @@ def test_help_builds_without_the_numerical_stack():
             "    try:\n        main(['--help'])\n    except SystemExit:\n        pass")
     loaded = _loaded_after(code)
     assert not loaded & set(HEAVY), loaded & set(HEAVY)
+
+
+COMMAND_HELP_PROBE = """\
+import contextlib, io, json, sys
+from pinflex.cli.main import COMMANDS, main
+heavy = {heavy!r}
+{setup}
+loaded = {{}}
+for name in COMMANDS:
+    with contextlib.redirect_stdout(io.StringIO()):
+        status = main([name, "--help"])
+    assert status == 0, (name, status)
+    loaded[name] = sorted(m for m in heavy if m in sys.modules)
+print(json.dumps(loaded))
+"""
+"""Runs every command's ``--help`` in one interpreter; the heavy modules loaded after each."""
+
+HELP_HEAVY = ("numpy", *HEAVY)
+"""Modules that no ``pinflex CMD --help`` may load (NumPy too: argparse needs none)."""
+
+
+def _help_loads(setup: str = "") -> dict[str, list[str]]:
+    import json
+
+    code = COMMAND_HELP_PROBE.format(heavy=HELP_HEAVY, setup=setup)
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         check=True, cwd=ROOT).stdout
+    return json.loads(out)
+
+
+def test_every_command_help_loads_no_numerical_module():
+    """``pinflex CMD --help`` of every command imports no NumPy, SciPy, CasADi, Pinocchio, ..."""
+    from pinflex.cli.main import COMMANDS
+
+    loaded = _help_loads()
+    assert list(loaded) == list(COMMANDS)
+    assert {name: mods for name, mods in loaded.items() if mods} == {}
+
+
+def test_the_help_probe_sees_a_heavy_import():
+    """The probe reports what a command module would load at import (it can fail)."""
+    loaded = _help_loads("import pinflex.servo.loops")
+    assert {"numpy", "scipy", "casadi"} <= set(loaded["modes"])

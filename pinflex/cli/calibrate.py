@@ -9,7 +9,6 @@ import sys
 from pinflex.cli.common import add_config, add_json, check_outputs, emit, linear_delta
 from pinflex.cli.progress import add_progress_option, progress_bar
 from pinflex.exceptions import CalibrationError, ConfigError
-from pinflex.fileio import atomic_write_text
 
 MAX_RELATIVE_RESIDUAL = 1e-3
 """Default largest relative residual at which a calibration meets its targets."""
@@ -65,6 +64,7 @@ def run(args: argparse.Namespace) -> int:
     check_outputs(args, {"--out": args.out})
     params = linear_delta(args, "calibrate")
     from pinflex.calibration.fit import calibrate
+    from pinflex.fileio import atomic_write_text
 
     bar = progress_bar(args, "evaluations", prefix="pinflex calibrate")
 

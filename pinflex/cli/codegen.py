@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 
 from pinflex.cli.common import add_config, add_json, check_outputs, delta_kind, emit
-from pinflex.servo.codegen import DEFAULT_NAME, generate_servo_code, servo_functions
+from pinflex.servo.names import DEFAULT_NAME
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -30,6 +30,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Run ``pinflex codegen``."""
+    from pinflex.servo.codegen import generate_servo_code, servo_functions
+
     check_outputs(args, {"--out": args.out}, directories=("--out",))
     params = delta_kind(args, "codegen")
     source, header = generate_servo_code(params, args.out, args.name, args.saturation)

@@ -1,4 +1,9 @@
-"""Shared pieces of the command line: common options, output and error handling."""
+"""Shared pieces of the command line: common options, output and error handling.
+
+Light at import (the standard library and :mod:`pinflex.exceptions` only), so that
+the command modules can build their parsers from it without loading the numerical
+stack (see :mod:`pinflex.cli.main`); each helper imports what it needs when called.
+"""
 
 from __future__ import annotations
 
@@ -6,15 +11,16 @@ import argparse
 import sys
 from collections.abc import Iterable, Mapping
 from pathlib import Path
-from typing import Any
-
-import numpy as np
+from typing import TYPE_CHECKING, Any
 
 from pinflex.exceptions import ConfigError
-from pinflex.fileio import check_output_paths, json_text
-from pinflex.params import DeltaParameters
-from pinflex.params_rotary import DeltaKind, RotaryDeltaParameters
-from pinflex.robot_file import RobotFile, load_robot_file
+
+if TYPE_CHECKING:
+    import numpy as np
+
+    from pinflex.params import DeltaParameters
+    from pinflex.params_rotary import DeltaKind
+    from pinflex.robot_file import RobotFile
 
 
 def add_config(parser: argparse.ArgumentParser) -> None:
@@ -68,6 +74,8 @@ def warn_unstable(args: argparse.Namespace, model: Any, what: str) -> None:
 
 def parameters(args: argparse.Namespace) -> RobotFile:
     """The robot file named by ``--config``, of any kind (default: the reference Delta)."""
+    from pinflex.robot_file import load_robot_file
+
     return load_robot_file(args.config)
 
 
@@ -77,6 +85,8 @@ def linear_delta(args: argparse.Namespace, command: str) -> DeltaParameters:
     Raises:
         ConfigError: another kind.
     """
+    from pinflex.params import DeltaParameters
+
     params = parameters(args)
     if not isinstance(params, DeltaParameters):
         raise ConfigError(
@@ -94,6 +104,9 @@ def delta_kind(args: argparse.Namespace, command: str) -> DeltaKind:
     Raises:
         ConfigError: a URDF robot.
     """
+    from pinflex.params import DeltaParameters
+    from pinflex.params_rotary import RotaryDeltaParameters
+
     params = parameters(args)
     if not isinstance(params, (DeltaParameters, RotaryDeltaParameters)):
         raise ConfigError(
@@ -119,6 +132,8 @@ def robot(args: argparse.Namespace, params: RobotFile | None = None):
 
 def pose(args: argparse.Namespace, rob) -> np.ndarray:
     """``--pose`` [m], or the robot's home pose when it was not given."""
+    import numpy as np
+
     if getattr(args, "pose", None) is None:
         return np.asarray(rob.home_pose, dtype=float)
     return np.asarray(args.pose, dtype=float)
@@ -141,12 +156,16 @@ def check_outputs(args: argparse.Namespace, outputs: Mapping[str, str | Path | N
     No output may be a special file or a folder, lie in a missing folder, or be
     the same file as another output or as one of the command's inputs.
     """
+    from pinflex.fileio import check_output_paths
+
     return check_output_paths(outputs, input_paths(args), directories)
 
 
 def emit(args: argparse.Namespace, result: dict[str, Any], text: str) -> None:
     """Print ``result`` as one JSON object with ``--json``, else the human ``text``."""
     if getattr(args, "json", False):
+        from pinflex.fileio import json_text
+
         sys.stdout.write(json_text(result) + "\n")
     else:
         sys.stdout.write(text.rstrip("\n") + "\n")
@@ -154,4 +173,6 @@ def emit(args: argparse.Namespace, result: dict[str, Any], text: str) -> None:
 
 def fmt(values: Any, digits: int = 6) -> str:
     """Format a vector of numbers compactly."""
+    import numpy as np
+
     return "[" + ", ".join(f"{v:.{digits}g}" for v in np.ravel(values)) + "]"

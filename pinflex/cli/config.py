@@ -6,7 +6,6 @@ import argparse
 import sys
 
 from pinflex.cli.common import add_config, linear_delta
-from pinflex.fileio import atomic_write_text
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -25,6 +24,7 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Run ``pinflex config``."""
+    from pinflex.fileio import atomic_write_text
     from pinflex.robot_keys import commented_toml
 
     text = commented_toml(linear_delta(args, "config"))

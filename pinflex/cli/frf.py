@@ -4,8 +4,7 @@ from __future__ import annotations
 
 import argparse
 import math
-
-import numpy as np
+from typing import TYPE_CHECKING
 
 from pinflex.cli.common import (
     add_config,
@@ -18,10 +17,13 @@ from pinflex.cli.common import (
     warn_unstable,
 )
 from pinflex.exceptions import ConfigError
-from pinflex.linear.bode import save_bode, unwrapped_phase_deg
-from pinflex.linear.model import LinearModel
-from pinflex.robot_file import RobotFile, UrdfRobotFile
-from pinflex.servo.loops import LOOPS, check_signals, lumped_linear_model
+from pinflex.servo.names import LOOPS
+
+if TYPE_CHECKING:
+    import numpy as np
+
+    from pinflex.linear.model import LinearModel
+    from pinflex.robot_file import RobotFile
 
 MAX_FREQUENCIES = 100_000
 """Most frequencies of one response (--logspace N)."""
@@ -79,6 +81,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 def frequencies(args: argparse.Namespace) -> np.ndarray:
     """The requested frequencies [Hz] from ``--freqs`` or ``--logspace``."""
+    import numpy as np
+
     if args.logspace is not None:
         fmin, fmax, n = args.logspace
         if n != int(n) or n < 2:
@@ -103,6 +107,11 @@ def frequencies(args: argparse.Namespace) -> np.ndarray:
 def linear_model(params: RobotFile, pose: list[float] | None, loop: str,
                  no_mechanics: bool) -> LinearModel:
     """The linear model that ``frf`` evaluates (``pose`` None: the robot's home pose)."""
+    import numpy as np
+
+    from pinflex.robot_file import UrdfRobotFile
+    from pinflex.servo.loops import lumped_linear_model
+
     if no_mechanics:
         if isinstance(params, UrdfRobotFile):
             raise ConfigError(
@@ -127,6 +136,10 @@ def response_with_phase(model: LinearModel, input: str, output: str,  # noqa: A0
     The phase is unwrapped along a dense log grid merged with the requested
     frequencies, so sparse requests still get the continuous phase.
     """
+    import numpy as np
+
+    from pinflex.linear.bode import unwrapped_phase_deg
+
     f = np.asarray(freqs_hz, dtype=float)
     lo, hi = f.min(), f.max()
     n = int(math.ceil(math.log10(hi / lo) * UNWRAP_POINTS_PER_DECADE)) + 2 if hi > lo else 1
@@ -138,6 +151,9 @@ def response_with_phase(model: LinearModel, input: str, output: str,  # noqa: A0
 
 def run(args: argparse.Namespace) -> int:
     """Run ``pinflex frf``."""
+    from pinflex.linear.bode import save_bode
+    from pinflex.servo.loops import check_signals
+
     check_outputs(args, {"--plot": args.plot})
     params = parameters(args)
     freqs = frequencies(args)

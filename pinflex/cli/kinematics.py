@@ -10,11 +10,13 @@ configuration.
 from __future__ import annotations
 
 import argparse
-
-import numpy as np
+from typing import TYPE_CHECKING
 
 from pinflex.cli.common import add_config, add_json, add_pose, emit, fmt, robot
 from pinflex.exceptions import ConfigError
+
+if TYPE_CHECKING:
+    import numpy as np
 
 UNITS = {"slider": "m", "arm": "rad"}
 """Units of each kind's actuator positions (a generic robot's: m or rad per joint)."""
@@ -66,6 +68,8 @@ def _unit(rob) -> str:
 
 def run_ik(args: argparse.Namespace) -> int:
     """Run ``pinflex ik``."""
+    import numpy as np
+
     rob = robot(args)
     values = rob.actuators_of(rob.configuration(np.asarray(args.pose, dtype=float)))
     name = f"{rob.actuator_signal}s"
@@ -76,6 +80,8 @@ def run_ik(args: argparse.Namespace) -> int:
 
 def run_fk(args: argparse.Namespace) -> int:
     """Run ``pinflex fk``."""
+    import numpy as np
+
     rob = robot(args)
     for option, signal in (("sliders", "slider"), ("arms", "arm")):
         if getattr(args, option) is not None and rob.actuator_signal != signal:

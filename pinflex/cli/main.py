@@ -6,6 +6,25 @@ run is imported, so ``pinflex --help`` and ``pinflex --version`` do not load the
 numerical stack; :data:`COMMANDS` holds the one-line help of every command. Errors
 become one sentence on standard error: exit status 2 for bad input (file, key, value,
 unreachable pose), 1 for a failure inside (``-vv`` adds its traceback).
+
+The parser/implementation split (``pinflex CMD --help`` loads no NumPy, SciPy, CasADi,
+Pinocchio, matplotlib, pyarrow, ...; ``tests/test_api.py`` checks every command of
+:data:`COMMANDS` by ``sys.modules``). A command module (``cli/<command>.py``):
+
+- imports at module level only the standard library and the light modules:
+  :mod:`pinflex.cli.common`, :mod:`pinflex.cli.progress`,
+  :mod:`pinflex.cli.sweep_options`, :mod:`pinflex.exceptions`, and the import-free
+  modules of names and defaults (:mod:`pinflex.servo.names` (``LOOPS``),
+  :mod:`pinflex.sweep.defaults`, :mod:`pinflex.motion.shaper_kinds`,
+  :mod:`pinflex.tuning.limits`);
+- builds its parser in ``register`` from those alone: a default or a list of choices
+  that the help shows lives in such a light module (add it there, and let the
+  numerical module import it from there, so that it is written once);
+- imports everything numerical (``numpy`` included) inside ``run`` and the helpers
+  that ``run`` calls; names used only in annotations go under ``TYPE_CHECKING``.
+
+A new command: its module with ``register`` and ``run`` as above, and one line in
+:data:`COMMANDS`.
 """
 
 from __future__ import annotations

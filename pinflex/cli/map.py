@@ -6,12 +6,9 @@ import argparse
 import sys
 from pathlib import Path
 
-import numpy as np
-import pyarrow.compute as pc
-
 from pinflex.cli.common import add_config, emit, fmt, parameters
 from pinflex.cli.sweep_options import add_sweep_options, check_sweep_outputs, run_resumable
-from pinflex.sweep.workspace_map import DEFAULT_MARGIN, make_grid, save_map_figure, workspace_map
+from pinflex.sweep.defaults import DEFAULT_MARGIN
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -45,6 +42,11 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Run ``pinflex map``."""
+    import numpy as np
+    import pyarrow.compute as pc
+
+    from pinflex.sweep.workspace_map import make_grid, save_map_figure, workspace_map
+
     check_sweep_outputs(args)
     out = Path(args.out)
     figure = None if args.no_figure else Path(args.figure or out.with_suffix(".png"))

@@ -8,7 +8,7 @@ import sys
 from pinflex.cli.common import add_config, add_json, add_pose, emit, fmt, robot
 from pinflex.cli.common import pose as pose_of
 from pinflex.exceptions import ConfigError
-from pinflex.servo.loops import LOOPS
+from pinflex.servo.names import LOOPS
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:

@@ -5,12 +5,15 @@ from __future__ import annotations
 import argparse
 import sys
 from pathlib import Path
-
-import numpy as np
+from typing import TYPE_CHECKING
 
 from pinflex.cli.common import add_config, add_json, emit, fmt, parameters
 from pinflex.exceptions import ConfigError
-from pinflex.servo.loops import LOOPS
+from pinflex.motion.shaper_kinds import KIND_NAMES
+from pinflex.servo.names import LOOPS
+
+if TYPE_CHECKING:
+    import numpy as np
 
 SATURATION_FRACTION = 0.999
 """A simulated move whose peak armature voltage reaches this fraction of the supply is
@@ -50,8 +53,6 @@ verification (unshaped, shaped, reduction), klipper, figure.
 
 def register(subparsers: argparse._SubParsersAction) -> None:
     """Add the ``shape`` command."""
-    from pinflex.motion.shapers import KIND_NAMES
-
     p = subparsers.add_parser("shape", description=HELP,
                               formatter_class=argparse.RawDescriptionHelpFormatter)
     add_config(p)
@@ -100,6 +101,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 
 def _workspace(params, args) -> np.ndarray:
+    import numpy as np
+
     from pinflex.delta.kinematics import DeltaKinematics
     from pinflex.exceptions import UnreachablePoseError
     from pinflex.sweep.workspace_map import make_grid, workspace_box
@@ -216,11 +219,12 @@ def run(args: argparse.Namespace) -> int:
             "mass_exponent_x": klipper.scaling_exponent(study, "x"),
         }
     if args.figure is not None:
-        from pinflex.report.figures import shaper_sensitivity
+        from pinflex.plotting import save_figure
+        from pinflex.report.figures import DPI, shaper_sensitivity
 
-        result["figure"] = str(shaper_sensitivity(
-            curves, Path(args.figure), f"{design.kind} shaper, added delay "
-            f"{1e3 * design.added_delay:.3g} ms"))
+        result["figure"] = str(save_figure(shaper_sensitivity(
+            curves, f"{design.kind} shaper, added delay {1e3 * design.added_delay:.3g} ms"),
+            Path(args.figure), dpi=DPI))
     text = [f"shaper {design.kind}: {len(design.shaper.times)} impulses, added delay "
             f"{1e3 * design.added_delay:.4g} ms, worst residual {100 * design.worst_case:.3g} % "
             "over the bands",

@@ -8,8 +8,6 @@ import sys
 import tomllib
 from pathlib import Path
 
-import numpy as np
-
 from pinflex.cli.common import (
     add_config,
     add_json,
@@ -22,8 +20,7 @@ from pinflex.cli.common import (
 )
 from pinflex.cli.progress import add_progress_option, progress_bar
 from pinflex.exceptions import ConfigError
-from pinflex.fileio import read_text_file
-from pinflex.servo.loops import LOOPS
+from pinflex.servo.names import LOOPS
 
 BAUMGARTE_RATE = 500.0
 """Default closure stabilisation rate [1/s]: keeps the loops closed to 1e-10 m at rtol 1e-6."""
@@ -97,6 +94,8 @@ REACH_SAMPLES = 400
 
 def _read(spec: str) -> tuple[str, dict]:
     """A trajectory's name and arguments: a name, or a TOML file with ``name`` and arguments."""
+    from pinflex.fileio import read_text_file
+
     path = Path(spec)
     if path.suffix != ".toml":
         return spec, {}
@@ -113,6 +112,8 @@ def _read(spec: str) -> tuple[str, dict]:
 
 def _trajectory(spec: str, params, rob):
     """The trajectory of ``--trajectory`` (end-effector space), checked against the workspace."""
+    import numpy as np
+
     from pinflex.motion.trajectories import by_name, trajectory_by_name
 
     name, data = _read(spec)
@@ -140,6 +141,8 @@ def _trajectory(spec: str, params, rob):
 
 def run(args: argparse.Namespace) -> int:
     """Run ``pinflex simulate``."""
+    import numpy as np
+
     from pinflex.coupled.simulate import (
         SATURATION_FRACTION,
         ForcePulse,

@@ -4,8 +4,6 @@ from __future__ import annotations
 
 import argparse
 
-import numpy as np
-
 from pinflex.cli.common import add_config, add_json, add_pose, emit, fmt, robot
 
 FORCE_NAMES = {"slider": ("slider_forces", "N"), "arm": ("arm_torques", "N m")}
@@ -31,6 +29,8 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Run ``pinflex statics``."""
+    import numpy as np
+
     rob = robot(args)
     st = rob.robot_statics(np.asarray(args.pose, dtype=float))
     signal = rob.actuator_signal

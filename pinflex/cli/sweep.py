@@ -4,15 +4,15 @@ from __future__ import annotations
 
 import argparse
 from collections.abc import Callable
-
-import numpy as np
+from typing import TYPE_CHECKING
 
 from pinflex.cli.common import add_config, add_pose, delta_kind, emit, home_pose, parameters
 from pinflex.cli.sweep_options import add_sweep_options, check_sweep_outputs, run_resumable
 from pinflex.exceptions import ConfigError
-from pinflex.sweep.engine import SweepResult
-from pinflex.sweep.montecarlo import KINDS, monte_carlo
-from pinflex.sweep.parameter_sweep import parameter_sweep
+from pinflex.sweep.defaults import KINDS
+
+if TYPE_CHECKING:
+    from pinflex.sweep.engine import SweepResult
 
 
 def _number(text: str) -> float | int:
@@ -99,6 +99,8 @@ def _execute(args: argparse.Namespace, name: str,
 
 
 def _summary(args: argparse.Namespace, res: SweepResult) -> int:
+    import numpy as np
+
     f1 = res.table["f1"].to_numpy()
     ok = f1[~np.isnan(f1)]
     stats = ({"min": float(ok.min()), "mean": float(ok.mean()), "std": float(ok.std()),
@@ -115,6 +117,8 @@ def _summary(args: argparse.Namespace, res: SweepResult) -> int:
 
 def run_sweep_command(args: argparse.Namespace) -> int:
     """Run ``pinflex sweep``."""
+    from pinflex.sweep.parameter_sweep import parameter_sweep
+
     check_sweep_outputs(args)
     params, values = delta_kind(args, "sweep"), _values(args.set)
     res = _execute(args, "sweep", lambda **kw: parameter_sweep(params, values, **kw))
@@ -123,6 +127,8 @@ def run_sweep_command(args: argparse.Namespace) -> int:
 
 def run_montecarlo_command(args: argparse.Namespace) -> int:
     """Run ``pinflex montecarlo``."""
+    from pinflex.sweep.montecarlo import monte_carlo
+
     check_sweep_outputs(args)
     params, spec = delta_kind(args, "montecarlo"), _spec(args.dist)
     res = _execute(args, "montecarlo",

@@ -12,11 +12,11 @@ from typing import TYPE_CHECKING, Any
 from pinflex.cli.common import add_json, check_outputs
 from pinflex.cli.progress import add_progress_option, progress_bar
 from pinflex.exceptions import ConfigError
-from pinflex.servo.loops import LOOPS
-from pinflex.sweep.engine import SCHEDULER_TIMEOUT_S, RunOptions, dask_executor
-from pinflex.sweep.store import parts_dir
+from pinflex.servo.names import LOOPS
+from pinflex.sweep.defaults import SCHEDULER_TIMEOUT_S
 
 if TYPE_CHECKING:
+    from pinflex.sweep.engine import RunOptions
     from pinflex.sweep.modes import ModesEvaluator
 
 
@@ -52,6 +52,8 @@ def add_sweep_options(p: argparse.ArgumentParser, items: str) -> None:
 def check_sweep_outputs(args: argparse.Namespace,
                         others: dict[str, Path | None] | None = None) -> None:
     """Check ``--out``, its parts folder and ``others`` (e.g. a figure) before computing."""
+    from pinflex.sweep.store import parts_dir
+
     check_outputs(args, {"--out": args.out, **(others or {})})
     check_outputs(args, {"--out": args.out, "--out (its parts folder)": parts_dir(args.out),
                          **(others or {})}, directories=("--out (its parts folder)",))
@@ -65,7 +67,9 @@ def run_resumable(args: argparse.Namespace, command: str, items: str,
     """
     if args.workers is not None and args.workers < 1:
         raise ConfigError(f"--workers {args.workers}: must be at least 1", key="--workers")
+    from pinflex.sweep.engine import RunOptions, dask_executor
     from pinflex.sweep.modes import ModesEvaluator  # the numerical stack, when a sweep runs
+    from pinflex.sweep.store import parts_dir
 
     evaluator = ModesEvaluator(args.modes, args.coupled, args.loop)
     bar = progress_bar(args, items)

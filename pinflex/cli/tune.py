@@ -7,8 +7,6 @@ import math
 import sys
 from typing import Any
 
-import numpy as np
-
 from pinflex.cli.common import (
     add_config,
     add_json,
@@ -25,7 +23,7 @@ from pinflex.exceptions import ConfigError
 
 
 def _defaults():
-    from pinflex.tuning.optimize import GainBounds, TuningLimits
+    from pinflex.tuning.limits import GainBounds, TuningLimits
 
     return TuningLimits(), GainBounds()
 
@@ -117,7 +115,7 @@ def _check(args: argparse.Namespace) -> None:
 
 
 def _limits(args: argparse.Namespace):
-    from pinflex.tuning.optimize import GainBounds, TuningLimits
+    from pinflex.tuning.limits import GainBounds, TuningLimits
 
     options = (("min_damping", "--min-damping"), ("max_peak_ratio", "--max-peak-ratio"),
                ("min_gain_margin_db", "--min-gain-margin"),
@@ -181,6 +179,8 @@ def run(args: argparse.Namespace) -> int:
     check_outputs(args, {"--out": args.out})
     params = linear_delta(args, "tune")
     limits, bounds = _limits(args)
+    import numpy as np
+
     from pinflex.sweep.engine import RunOptions
     from pinflex.tuning.optimize import TuningProblem, tune, worst_poses, write_tuned_robot
 

@@ -5,7 +5,6 @@ from __future__ import annotations
 import argparse
 
 from pinflex.cli.common import add_config, add_json, check_outputs, emit, parameters
-from pinflex.fileio import atomic_write_text, read_text_file
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -34,6 +33,7 @@ def urdf_text(params) -> str:
         from pinflex.rotary.urdf import urdf_string as rotary_urdf
 
         return rotary_urdf(params)
+    from pinflex.fileio import read_text_file
     from pinflex.rigid.extension import with_actuator_attributes
 
     text = read_text_file(params.urdf, "URDF")
@@ -42,6 +42,8 @@ def urdf_text(params) -> str:
 
 def run(args: argparse.Namespace) -> int:
     """Run ``pinflex urdf``."""
+    from pinflex.fileio import atomic_write_text
+
     check_outputs(args, {"--out": args.out})
     path = atomic_write_text(args.out, urdf_text(parameters(args)))
     emit(args, {"urdf": str(path)}, f"wrote {path}")

@@ -13,8 +13,6 @@ import signal
 import sys
 import time
 
-import numpy as np
-
 from pinflex.cli.common import add_config, add_pose, check_outputs, robot
 from pinflex.cli.common import pose as pose_of
 from pinflex.exceptions import ConfigError
@@ -71,6 +69,8 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Run ``pinflex view``."""
+    import numpy as np
+
     from pinflex.visual import (  # meshcat is heavy: imported only by this command
         delta_viewer,
         load_simulation,

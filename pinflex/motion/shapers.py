@@ -79,12 +79,7 @@ import numpy as np
 from scipy import optimize
 
 from pinflex.exceptions import ConfigError
-
-KIND_NAMES: tuple[str, ...] = ("zv", "zvd", "mzv", "ei", "2hump_ei")
-"""Single-mode shaper kinds, spelled as Klipper's ``shaper_type``."""
-
-EI_KINDS: tuple[str, ...] = ("ei", "2hump_ei")
-"""The kinds that take a vibration tolerance ``vtol``."""
+from pinflex.motion.shaper_kinds import EI_KINDS, KIND_NAMES
 
 DEFAULT_VTOL = 0.05
 """Vibration tolerance of the EI shapers when none is given (5 %, Klipper's 1/20)."""

@@ -17,9 +17,7 @@ from pinflex.exceptions import ConfigError
 from pinflex.params_rotary import DeltaKind
 from pinflex.servo.control import Block, cascade_from_parameters
 from pinflex.servo.drives import ServoDrive
-
-DEFAULT_NAME = "pinflex_servo"
-"""Base name of the generated files and prefix of the C functions."""
+from pinflex.servo.names import DEFAULT_NAME
 
 
 def servo_functions(

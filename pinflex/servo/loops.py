@@ -27,9 +27,7 @@ from pinflex.linear.model import LinearModel, linearize
 from pinflex.params_rotary import DeltaKind
 from pinflex.servo.control import Block, Series, VelocityPI, VoltageLimit, cascade
 from pinflex.servo.drives import DRIVE_STATES, ServoDrive
-
-LOOPS = ("open", "velocity", "position")
-"""The servo configurations."""
+from pinflex.servo.names import LOOPS
 
 N_CHAINS = 3
 """Number of actuated chains."""

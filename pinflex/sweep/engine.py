@@ -44,6 +44,7 @@ from pinflex.fileio import output_lock
 from pinflex.results import SweepFile, column_units
 from pinflex.robot_file import RobotFile, robot_file_from_dict
 from pinflex.sweep import lifeline
+from pinflex.sweep.defaults import SCHEDULER_TIMEOUT_S
 from pinflex.sweep.store import PartStore, read_result
 
 log = logging.getLogger(__name__)
@@ -312,9 +313,6 @@ def process_pool(
 
 SCHEDULER_SCHEMES = ("tcp", "tls")
 """Address schemes of a Dask scheduler that pinflex connects to."""
-
-SCHEDULER_TIMEOUT_S = 10.0
-"""Default time [s] allowed to reach a Dask scheduler and hear from it."""
 
 
 def parse_scheduler_address(address: str) -> tuple[str, str, int]:

@@ -24,12 +24,10 @@ import numpy as np
 from pinflex._checks import whole_number
 from pinflex.exceptions import ConfigError
 from pinflex.params_rotary import DeltaKind
+from pinflex.sweep.defaults import KINDS
 from pinflex.sweep.engine import RunOptions, SweepResult, Task, check_task_count, run_sweep
 from pinflex.sweep.modes import ModesEvaluator
 from pinflex.sweep.parameter_sweep import check_key, robot_variant
-
-KINDS = {"normal": ("mean", "std"), "uniform": ("low", "high")}
-"""Distribution kinds and the names of their two numbers."""
 
 
 @dataclass(frozen=True)

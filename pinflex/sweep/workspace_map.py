@@ -30,14 +30,12 @@ from pinflex.exceptions import ConfigError
 from pinflex.params import DeltaParameters
 from pinflex.plotting import new_figure, save_figure
 from pinflex.robot_file import RobotFile
+from pinflex.sweep.defaults import DEFAULT_MARGIN
 from pinflex.sweep.engine import RunOptions, SweepResult, Task, check_task_count, run_sweep
 from pinflex.sweep.modes import ModesEvaluator
 
 if TYPE_CHECKING:
     from matplotlib.figure import Figure
-
-DEFAULT_MARGIN = 0.02
-"""Smallest vertical rod extent [m] inside the default box (keeps off the singular edge)."""
 
 DEFAULT_Z_RANGE = (-0.05, 0.05)
 """Default platform height range [m] about the home pose (the rails have no length limit)."""

@@ -32,9 +32,7 @@ import numpy as np
 
 from pinflex.exceptions import ConfigError
 from pinflex.linear.model import LinearModel, ParametricLinearModel
-
-GAIN_NAMES = ("kpp", "kpv", "tiv")
-"""The tuned gains: k_pp [(rad/s)/m], k_pv [V/(rad/s)], T_iv [s]."""
+from pinflex.tuning.limits import GAIN_NAMES
 
 CONFIGURATIONS = ("closed", "velocity_cut", "position_cut")
 """Loop configurations of :class:`GainLoop`."""

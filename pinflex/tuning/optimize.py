@@ -47,7 +47,8 @@ A practitioner's limits on top (:class:`TuningLimits`, each liftable):
   classical robustness bound (a modulus margin of 0.5).
 - ``max_noise_gain``: ``k_pv k_pp`` [V/m], the gain from slider-measurement noise to
   the armature voltage above the loops' crossovers; default 1 % of the supply
-  voltage per micrometre (:data:`NOISE_QUANTUM_M`, :data:`NOISE_VOLTAGE_FRACTION`).
+  voltage per micrometre (:data:`~pinflex.tuning.limits.NOISE_QUANTUM_M`,
+  :data:`~pinflex.tuning.limits.NOISE_VOLTAGE_FRACTION`).
 - ``step_m`` (default 1 mm): a position step of this size must not saturate the
   voltage at its first instant, ``k_pv k_pp step <= U_max`` (the drive's
   ``supply_voltage``): that is where the cascade's voltage peaks, the proportional
@@ -74,7 +75,7 @@ from pathlib import Path
 import numpy as np
 import scipy.optimize
 
-from pinflex._checks import at_least, in_range, whole_number
+from pinflex._checks import whole_number
 from pinflex.coupled.linearization import coupled_linear_model
 from pinflex.coupled.system import CoupledSystem
 from pinflex.exceptions import ConfigError
@@ -84,6 +85,7 @@ from pinflex.params import DeltaParameters
 from pinflex.sweep.engine import RunOptions
 from pinflex.sweep.modes import ModesEvaluator
 from pinflex.sweep.workspace_map import make_grid, workspace_map
+from pinflex.tuning.limits import GainBounds, TuningLimits
 from pinflex.tuning.loops import GAIN_NAMES, GainLoop
 from pinflex.tuning.response import (
     Siso,
@@ -123,12 +125,6 @@ UPPER_LOG_LIMITS = ("max_peak_ratio", "velocity_sensitivity_peak", "position_sen
                     "noise_gain", "step_voltage")
 """Upper limits whose slack is ``log(limit) - log(value)``."""
 
-NOISE_QUANTUM_M = 1e-6
-"""Slider-measurement noise of the default noise-gain limit [m] (a 1 um encoder count)."""
-
-NOISE_VOLTAGE_FRACTION = 0.01
-"""Voltage that one :data:`NOISE_QUANTUM_M` may cause, as a fraction of the supply [-]."""
-
 LIMIT_OPTIONS = {
     "min_damping": "--min-damping",
     "max_peak_ratio": "--max-peak-ratio",
@@ -143,97 +139,6 @@ LIMIT_OPTIONS = {
     "step_voltage": "--step",
 }
 """The command-line option that sets each limit."""
-
-
-@dataclass(frozen=True)
-class TuningLimits:
-    """The stated limits (how the defaults were chosen: see the module docstring).
-
-    Attributes:
-        min_damping: smallest damping ratio of any closed-loop mode [-].
-        max_peak_ratio: largest compliance peak over the clamped static compliance [-].
-        min_gain_margin_db: gain margin of the velocity and position loops [dB].
-        min_velocity_phase_margin_deg: phase margin of the velocity loops [deg].
-        min_position_phase_margin_deg: phase margin of the position loops [deg].
-        cascade_ratio: the velocity loop's gain crossover at least this times the
-            position loop's, every chain [-] (the usual cascade order; 0 lifts it).
-        max_sensitivity: largest sensitivity peak ``max 1/|1 + L|`` of every loop [-]
-            (2 = 6 dB, the classical robustness bound).
-        max_noise_gain: largest gain from slider-measurement noise to the armature
-            voltage at high frequency, ``k_pv k_pp`` [V/m]; None: 1 % of the supply
-            voltage per :data:`NOISE_QUANTUM_M` of noise.
-        step_m: the stated position step [m] that must not saturate the voltage: its
-            first-instant kick ``k_pv k_pp step`` is at most the supply voltage.
-    """
-
-    min_damping: float = 1e-4
-    max_peak_ratio: float = 3000.0
-    min_gain_margin_db: float = 6.0
-    min_velocity_phase_margin_deg: float = 30.0
-    min_position_phase_margin_deg: float = 45.0
-    cascade_ratio: float = 2.0
-    max_sensitivity: float = 2.0
-    max_noise_gain: float | None = None
-    step_m: float = 1e-3
-
-    def __post_init__(self) -> None:
-        in_range("min_damping", self.min_damping, 0.0, 1.0, open_high=True)
-        at_least("max_peak_ratio", self.max_peak_ratio, strict=True)
-        at_least("min_gain_margin_db", self.min_gain_margin_db)
-        for name in ("min_velocity_phase_margin_deg", "min_position_phase_margin_deg"):
-            in_range(name, getattr(self, name), 0.0, 180.0, open_high=True, unit="deg")
-        at_least("cascade_ratio", self.cascade_ratio)
-        at_least("max_sensitivity", self.max_sensitivity, 1.0, strict=True)
-        if self.max_noise_gain is not None:
-            at_least("max_noise_gain", self.max_noise_gain, strict=True)
-        at_least("step_m", self.step_m, strict=True)
-
-    def limit(self, name: str, supply_voltage: float | None = None) -> float:
-        """The limit of a constraint name (see :data:`LIMIT_OPTIONS`).
-
-        ``supply_voltage`` [V] (U_max) is needed by ``noise_gain`` (when
-        :attr:`max_noise_gain` is None) and ``step_voltage``.
-        """
-        fixed = {"min_damping": self.min_damping, "max_peak_ratio": self.max_peak_ratio,
-                 "velocity_gain_margin_db": self.min_gain_margin_db,
-                 "position_gain_margin_db": self.min_gain_margin_db,
-                 "velocity_phase_margin_deg": self.min_velocity_phase_margin_deg,
-                 "position_phase_margin_deg": self.min_position_phase_margin_deg,
-                 "cascade_ratio": self.cascade_ratio,
-                 "velocity_sensitivity_peak": self.max_sensitivity,
-                 "position_sensitivity_peak": self.max_sensitivity}
-        if name in fixed:
-            return fixed[name]
-        if supply_voltage is None:
-            raise ConfigError(f"the limit {name!r} needs the supply voltage", key=name)
-        if name == "noise_gain":
-            return (self.max_noise_gain if self.max_noise_gain is not None
-                    else NOISE_VOLTAGE_FRACTION * supply_voltage / NOISE_QUANTUM_M)
-        return supply_voltage  # step_voltage
-
-
-@dataclass(frozen=True)
-class GainBounds:
-    """Search box of the gains: (lower, upper) of k_pp [(rad/s)/m], k_pv [V s/rad], T_iv [s].
-
-    Equal bounds fix a gain.
-    """
-
-    kpp: tuple[float, float] = (1e3, 1e7)
-    kpv: tuple[float, float] = (0.02, 50.0)
-    tiv: tuple[float, float] = (1e-4, 1.0)
-
-    def __post_init__(self) -> None:
-        for name in GAIN_NAMES:
-            lo, hi = (float(v) for v in getattr(self, name))
-            if not (math.isfinite(lo) and math.isfinite(hi) and 0.0 < lo <= hi):
-                raise ConfigError(f"bounds of {name} = ({lo!r}, {hi!r}): need finite "
-                                  "0 < lower <= upper (equal fixes the gain)",
-                                  key=f"--{name}-range")
-
-    def log_bounds(self) -> list[tuple[float, float]]:
-        """Bounds of (log k_pp, log k_pv, log T_iv)."""
-        return [(math.log(lo), math.log(hi)) for lo, hi in (self.kpp, self.kpv, self.tiv)]
 
 
 @dataclass(frozen=True)
