@@ -139,7 +139,7 @@ def test_every_command_refuses_a_bad_output_before_computing(argv, tmp_path, cap
         """No computation."""
         raise AssertionError("the command computed before checking its outputs")
 
-    monkeypatch.setattr("pinflex.cli.common.load_robot_file", no_computation)
+    monkeypatch.setattr("pinflex.robot_file.load_robot_file", no_computation)
     status, out, err = cli(capsys, *(a.format(**names) for a in argv))
     assert status == 2, err
     assert out == "" and len(err.strip().splitlines()) == 1, err
