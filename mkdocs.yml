@@ -9,6 +9,7 @@ exclude_docs: |
   /report/*.toml
   /mode_shape.py
   /hooks.py
+  /griffe_roles.py
   /notebooks/*.py
 strict: true
 theme:
@@ -32,6 +33,8 @@ plugins:
             merge_init_into_class: true
             show_if_no_docstring: false
             filters: ["!^_"]
+            extensions:
+              - docs/griffe_roles.py:SphinxRoles
   - mkdocs-jupyter:
       execute: false
       include: ["notebooks/*.ipynb"]
