@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import ast
+import re
+import subprocess
 import sys
 import tomllib
 from pathlib import Path
@@ -112,3 +114,27 @@ def test_compile_cache_in_the_user_cache_folder(tmp_path, monkeypatch):
     assert cache_directory() == Path(platformdirs.user_cache_dir("pinflex", appauthor=False))
     monkeypatch.setenv("PINFLEX_CACHE", str(tmp_path))
     assert cache_directory() == tmp_path
+
+
+README_IMAGE = re.compile(r"!\[[^\]]*\]\(([^)\s]+)")
+"""The target of a Markdown image."""
+
+
+def test_readme_images_are_absolute_urls_of_files_in_the_repository():
+    """Every README image shows on the package index: ``<Repository>/raw/HEAD/<a tracked file>``.
+
+    The package index renders the README without the repository, so a relative image
+    would not show there; the repository URL is written once, in ``[project.urls]``.
+    """
+    raw = PROJECT["urls"]["Repository"].rstrip("/") + "/raw/HEAD/"
+    images = README_IMAGE.findall((ROOT / "README.md").read_text(encoding="utf-8"))
+    assert len(images) >= 12  # the mode shape and the report's figures
+    listed = subprocess.run(["git", "ls-files"], cwd=ROOT, capture_output=True, text=True)
+    tracked = set(listed.stdout.splitlines()) if listed.returncode == 0 else None  # a checkout
+
+    def in_repository(path: str) -> bool:
+        return (ROOT / path).is_file() and (tracked is None or path in tracked)
+
+    wrong = [url for url in images if not (url.startswith(raw) and in_repository(url[len(raw):]))]
+    assert wrong == [], f"README images not under {raw} or not a tracked file: {wrong}"
+    assert README_IMAGE.findall("![x](docs/mode_shape.png)")[0] == "docs/mode_shape.png"
