@@ -1,4 +1,4 @@
-"""Griffe extension: the docstrings' Sphinx roles as cross-references in the API pages.
+r"""Griffe extension: the docstrings' Sphinx roles as cross-references in the API pages.
 
 pinflex's docstrings write references the Sphinx way (``:class:`Robot```,
 ``:func:`~pinflex.fileio.check_output_paths```, ``:meth:`Delta.modes```, ``:data:``,
@@ -14,8 +14,8 @@ each docstring once the package is loaded (the source is never changed):
   object of the package has; a name that resolves to nothing is plain code;
 - the shown text follows Sphinx: ``~`` keeps the last component, functions and
   methods get ``()``, ``title <target>`` shows the title;
-- ``:math:`x``` becomes ``\\(x\\)`` (MathJax through arithmatex) and a
-  ``.. math::`` block a displayed ``\\[...\\]``.
+- ``:math:`x``` becomes ``\(x\)`` (MathJax through arithmatex) and a
+  ``.. math::`` block a displayed ``\[...\]``.
 
 Text inside inline literals (double backquotes) and fenced code is left alone.
 Loaded by mkdocstrings-python's ``extensions`` option in ``mkdocs.yml``.

@@ -46,6 +46,7 @@ def phase_deg(h: np.ndarray) -> np.ndarray:
 
 
 def platform(gains: GainSet | None, fn: float) -> PlatformFRF:
+    """A platform FRF with two resonances, at fn and 2 fn [Hz], read off where |H| peaks."""
     h = 1e-6 * (second_order(F, fn, 0.02) + 0.5 * second_order(F, 2.0 * fn, 0.03))
     k = int(np.argmax(np.abs(h)))
     return PlatformFRF(gains, "position", F, h, (
