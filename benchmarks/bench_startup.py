@@ -8,6 +8,12 @@ that tree too, in the same run (before/after). Issue 16, medians of 7 on the sha
 ``--help`` 1.7 s, after 0.13 s and 0.15 s (the interpreter alone 0.08 s); in one
 before/after run at load ~7, before 14.6 s and 14.1 s, after 0.35 s and 0.54 s
 (the interpreter alone 0.35 s).
+
+``pinflex CMD --help`` (issue 16, the parser/implementation split), medians of 7 in
+one before/after run at load ~5-6: before 0.56 s (modes) to 2.7 s (shape), after
+0.15-0.21 s (``pinflex --help`` alone 0.14 s). Modules loaded, which load does not
+change: ``modes --help`` 573 before, 126 after; ``tune --help`` 916 and 138;
+``pinflex --help`` 122 both.
 """
 
 from __future__ import annotations
