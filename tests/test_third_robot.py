@@ -15,6 +15,10 @@ behind the gearbox spring ``k_g (n theta_m - s / l)``, the free motor leaves one
 rigid-body mode and one at ``omega^2 = k_g (1 / (l^2 M) + n^2 / J_m)`` per axis.
 Gravity's geometric stiffness (the z rods' compression, ~1e-6 of ``k_g / l^2``)
 is left out of it: the tolerance is 1e-5.
+
+With its rods declared flexible (``urdf_text(flexible=True)``, pinned-pinned
+links of the extension), the x leg's antisymmetric rod pairs are the exact
+pinned-pinned rod (see the test).
 """
 
 from __future__ import annotations
@@ -35,6 +39,10 @@ DRIVE = {"winding_inductance": 1.58e-3, "winding_resistance": 0.32, "supply_volt
          "rotor_inertia": 3.12e-4, "torque_constant": 0.34, "friction": 0.003,
          "gear_ratio": 0.025, "gear_stiffness": 6187.94, "transmission": 0.030,
          "kpp": 10000.0, "kpv": 2.0, "tiv": 0.02}
+ROD = {"youngs_modulus": 1.1e11, "density": 1600.0, "area": 3.4557519e-05, "iy": 5.2700217e-10,
+       "iz": 5.2700217e-10, "polar": 1.0540043e-09, "modes_per_plane": 2,
+       "damping_ratio": 0.005, "axial": "rigid"}
+"""The flexible variant's rod tube (carbon fibre, 12/10 mm; 0.0166 kg of each rod's M_R)."""
 AXES = np.eye(3)
 SIDE = np.array([[0, 1, 0], [0, 0, 1], [1, 0, 0]], dtype=float)  # w_k: the rods' offsets
 HOME_SLIDER = D - A - L
@@ -57,8 +65,11 @@ def _inertial(mass: float, ixx: float, iyy: float, izz: float, xyz=(0.0, 0.0, 0.
             f'ixx="{ixx!r}" ixy="0" ixz="0" iyy="{iyy!r}" iyz="0" izz="{izz!r}"/></inertial>')
 
 
-def urdf_text() -> str:
-    """The robot, written out joint by joint (no pinflex writer involved)."""
+def urdf_text(flexible: bool = False) -> str:
+    """The robot, written out joint by joint (no pinflex writer involved).
+
+    ``flexible``: the six rods are declared flexible (:data:`ROD`, pinned-pinned).
+    """
     limit = '<limit effort="100" velocity="10" lower="-3" upper="3"/>'
     parts = ['<?xml version="1.0"?>', f'<robot name="orthoglide" xmlns:pinflex="{NAMESPACE}">',
              '<link name="world"/>']
@@ -102,8 +113,12 @@ def urdf_text() -> str:
     actuators = [f'<pinflex:actuator name="drive_{k + 1}" joint="slider_{k + 1}" measure="joint" '
                  f"{drive}/>" for k in range(3)]
     ref = "".join(f'<pinflex:joint name="{j}" value="{v!r}"/>' for j, v in reference.items())
+    rods = [f"rod_{k + 1}{side}" for k in range(3) for side in "ab"]
+    beams = [f'<pinflex:flexible_link link="{rod}" boundary="pinned-pinned" length="{L!r}" '
+             + " ".join(f'{key}="{value}"' for key, value in ROD.items()) + "/>"
+             for rod in rods] if flexible else []
     parts += ["<pinflex:extension>", '<pinflex:end_effector link="platform"/>', *closures,
-              *actuators, f"<pinflex:reference_configuration>{ref}"
+              *actuators, *beams, f"<pinflex:reference_configuration>{ref}"
               "</pinflex:reference_configuration>", "</pinflex:extension>", "</robot>"]
     return "\n".join(parts)
 
@@ -148,3 +163,27 @@ def test_coupled_system_of_the_third_robot(robot) -> None:
     assert cs.output_names[3:6] == ("actuator_1", "actuator_2", "actuator_3")
     cm = coupled_modes(cs, robot.home_pose)
     assert np.all(cm.damping_ratios > 0.0) and np.all(np.real(cm.real_poles) < 0.0)
+
+
+def test_flexible_rods_have_the_pinned_pinned_modes(tmp_path) -> None:
+    """The x leg's rods, flexible: their antisymmetric pairs are the exact pinned-pinned rod.
+
+    At home the x leg's rods carry no axial force (nothing else makes a moment about z;
+    their weight only loads them across). When its two rods bend opposite ways, in
+    the parallelogram's plane or across it, their end forces cancel and their couple
+    is taken by the platform's other parallelograms (rigid rods) and by the slider's
+    joint: neither end moves, so the pair vibrates at ``f_1 = pi / (2 L^2)
+    sqrt(EI / (rho A))``: the assumed sine modes are its exact shapes. Bending in the
+    plane (horizontal, across gravity) is exact to round-off (measured 9e-16); bending
+    across it, in the vertical plane of the rods' sag under their own weight, is
+    moved by the weight's second-order terms (measured 1.4e-6; bound 1e-5).
+    """
+    (tmp_path / "flex.urdf").write_text(urdf_text(flexible=True))
+    (tmp_path / "robot.toml").write_text('[robot]\nurdf = "flex.urdf"\n')
+    robot = load_robot(tmp_path / "robot.toml")
+    assert robot.flexible.nf == 6 * 2 * ROD["modes_per_plane"]
+    modes = robot.modes(robot.home_pose)
+    rho_a, ei = ROD["density"] * ROD["area"], ROD["youngs_modulus"] * ROD["iy"]
+    f1 = math.pi / (2.0 * L**2) * math.sqrt(ei / rho_a)
+    near = np.sort(np.abs(modes.frequencies_hz / f1 - 1.0))
+    assert near[0] <= 1e-12 and near[1] <= 1e-5, near[:4]
