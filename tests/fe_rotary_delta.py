@@ -968,6 +968,10 @@ class CoupledFE:
     * velocity PI: ``U = k_pv (1 + 1/(T_iv s)) (W_ref - s th_m)``;
     * position P on the motor encoder: ``W_ref = k_pp (theta_ref - n th_m)``.
 
+    ``loop``: ``"position"`` closes both (input ``position_ref_i`` [rad]),
+    ``"velocity"`` only the velocity loops (``speed_ref_i`` [rad/s] is ``W_ref``),
+    ``"open"`` neither (``motor_voltage_i`` [V] is ``U``).
+
     The frequency response solves that complex system at each frequency; the
     poles are the eigenvalues of the same equations in first-order form
     (states ``q, dq/dt, I`` and the PI integral ``int e dt``).
@@ -975,9 +979,15 @@ class CoupledFE:
     Args:
         fe: the mechanical FE model (its spec carries the drive and control constants).
         pose: platform position [m].
+        loop: the servo configuration.
     """
 
-    def __init__(self, fe: FERotaryDelta, pose: np.ndarray) -> None:
+    REFERENCES = {"position": "position_ref", "velocity": "speed_ref", "open": "motor_voltage"}
+
+    def __init__(self, fe: FERotaryDelta, pose: np.ndarray, loop: str = "position") -> None:
+        if loop not in self.REFERENCES:
+            raise ValueError(f"loop must be one of {sorted(self.REFERENCES)}, not {loop!r}")
+        self.loop = loop
         self.spec = sp = fe.spec
         self.fm = fm = fe.matrices(np.asarray(pose, float))
         ndof = fm.stiffness.shape[0]
@@ -988,14 +998,22 @@ class CoupledFE:
 
     def _pi(self, s: complex) -> complex:
         sp = self.spec
+        if self.loop == "open":
+            return 0.0
         return sp.velocity_gain * (1.0 + 1.0 / (sp.velocity_integral_time * s))
+
+    def _reference_gain(self, s: complex) -> complex:
+        """``U`` per unit reference: ``C k_pp``, ``C`` or 1."""
+        return {"position": self._pi(s) * self.spec.position_gain, "velocity": self._pi(s),
+                "open": 1.0}[self.loop]
 
     def frequency_response(
         self, freqs_hz: np.ndarray, inputs: list[str], outputs: list[str]
     ) -> np.ndarray:
         """H(j 2 pi f), shape ``(len(outputs), len(inputs), len(freqs_hz))``.
 
-        Inputs ``platform_force_x|y|z`` [N] and ``position_ref_i`` [rad]; outputs
+        Inputs ``platform_force_x|y|z`` [N] and the loop's reference (``position_ref_i``
+        [rad], ``speed_ref_i`` [rad/s] or ``motor_voltage_i`` [V]); outputs
         ``platform_x|y|z`` [m], ``arm_i`` [rad] and ``motor_speed_i`` [rad/s].
         """
         sp, fm, e = self.spec, self.fm, self.select
@@ -1006,7 +1024,7 @@ class CoupledFE:
             kind, _, index = name.rpartition("_")
             if kind == "platform_force":
                 rhs[:nq, col] = fm.platform_map["xyz".index(index)]
-            elif kind == "position_ref":
+            elif kind == self.REFERENCES[self.loop]:
                 rhs[nq + int(index) - 1, col] = 1.0
                 ref[col] = True
             else:
@@ -1028,20 +1046,23 @@ class CoupledFE:
             a = np.zeros((nq + 3, nq + 3), complex)
             a[:nq, :nq] = s * s * fm.mass + s * self.friction + fm.stiffness
             a[:nq, nq:] = -sp.torque_constant * e
-            a[nq:, :nq] = (sp.torque_constant * s + c * (sp.position_gain * n + s)) * e.T
+            kpp_n = sp.position_gain * n if self.loop == "position" else 0.0
+            a[nq:, :nq] = (sp.torque_constant * s + c * (kpp_n + s)) * e.T
             a[nq:, nq:] = (sp.winding_inductance * s + sp.winding_resistance) * np.eye(3)
             b = rhs.copy()
-            b[:, ref] *= c * sp.position_gain  # the reference enters the armature equation
+            b[:, ref] *= self._reference_gain(s)  # the reference enters the armature equation
             y = picks @ np.linalg.solve(a, b)[:nq]
             y[speed] *= s
             out[:, :, k] = y
         return out
 
     def poles(self) -> np.ndarray:
-        """Closed-loop eigenvalues [1/s] (states q, dq/dt, I, int e dt)."""
+        """Eigenvalues [1/s] (states q, dq/dt, I, int e dt; open: three more zeros)."""
         sp, fm, e = self.spec, self.fm, self.select
         nq, n = self.ndof, sp.gear_ratio
-        kpv, tiv, kpp = sp.velocity_gain, sp.velocity_integral_time, sp.position_gain
+        kpv = sp.velocity_gain if self.loop != "open" else 0.0
+        tiv = sp.velocity_integral_time
+        kpp = sp.position_gain if self.loop == "position" else 0.0
         minv = np.linalg.inv(fm.mass)
         a = np.zeros((2 * nq + 6, 2 * nq + 6))
         q, v, i, z = (slice(0, nq), slice(nq, 2 * nq), slice(2 * nq, 2 * nq + 3),
@@ -1050,7 +1071,7 @@ class CoupledFE:
         a[v, q] = -minv @ fm.stiffness
         a[v, v] = -minv @ self.friction
         a[v, i] = sp.torque_constant * minv @ e
-        # e = -kpp n th_m - w_m (no reference); U = kpv (e + z / tiv)
+        # e = -kpp n th_m - w_m (no reference; kpp = 0 without the position loop)
         de_dq, de_dv = -kpp * n * e.T, -e.T
         lw = sp.winding_inductance
         a[i, q] = kpv * de_dq / lw

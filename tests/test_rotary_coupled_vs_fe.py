@@ -18,6 +18,8 @@ frequency (:class:`CoupledFE`), and the spec's lumped servo loop
   rods: up to 400 Hz; above, the rods' axial modes (795 and 965 Hz in the FE)
   dominate, which pinflex's one uniform-stretch axial mode per rod places 0.3 %
   and 1.3 % high.
+- The same with the velocity loops alone and with no controller (``--loop
+  velocity|open``) at one pose.
 - ``pinflex frf`` (magnitude and phase) and ``--no-mechanics`` against the
   lumped load ``J_load`` of the spec.
 """
@@ -122,6 +124,39 @@ def test_frfs_off_resonance_within_one_percent(cases, axial, name, top_hz) -> No
         i, o = INPUTS.index(inp), outputs.index(out)
         rel = np.abs(ours[o, i] / theirs[o, i] - 1.0)
         assert np.max(rel) <= FRF_TOLERANCE, (inp, out, np.max(rel))
+
+
+@pytest.fixture(scope="module")
+def other_loops(robots):
+    """At p2: the velocity loops alone, and no controller (the voltages as inputs)."""
+    robot, pose = robots["rigid"][0].robot, np.array(POSES["p2"])
+    out = {}
+    for loop in ("velocity", "open"):
+        oracle = CoupledFE(robots["rigid"][1], pose, loop)
+        cs = CoupledSystem(robot, loop)
+        out[loop] = (coupled_linear_model(cs, pose), coupled_modes(cs, pose), oracle,
+                     _oscillatory(oracle.poles()))
+    return out
+
+
+@pytest.mark.parametrize(("loop", "reference"), [("velocity", "speed_ref"),
+                                                 ("open", "motor_voltage")])
+def test_other_loops_against_the_oracle(other_loops, loop, reference) -> None:
+    """``--loop velocity|open``: modes below 600 Hz and FRFs off resonance (measured 0.2 %)."""
+    lm, modes, oracle, (freq, zeta) = other_loops[loop]
+    k = int(np.sum(freq < MODES_BELOW_HZ))
+    assert k >= 15 and int(np.sum(modes.frequencies_hz < MODES_BELOW_HZ)) == k
+    np.testing.assert_allclose(modes.frequencies_hz[:k], freq[:k], rtol=3e-4)
+    np.testing.assert_allclose(modes.damping_ratios[:k], zeta[:k], rtol=2e-3)
+    f = _off_resonance(freq, zeta, 600.0)
+    inputs = ["platform_force_x", "platform_force_z", f"{reference}_1", f"{reference}_2"]
+    outputs = [*PLATFORM, "motor_speed_1", "arm_1"]
+    ours = np.moveaxis(lm.select(inputs, outputs).frequency_response(f), 0, -1)
+    theirs = oracle.frequency_response(f, inputs, outputs)
+    err = np.linalg.norm(ours[:3] - theirs[:3], axis=0) / np.linalg.norm(theirs[:3], axis=0)
+    assert np.max(err) <= FRF_TOLERANCE, np.max(err)
+    rel = np.abs(ours[3:] / theirs[3:] - 1.0)
+    assert np.max(rel) <= FRF_TOLERANCE, np.max(rel)
 
 
 def _cli_frf(capsys, *argv) -> np.ndarray:
