@@ -68,8 +68,12 @@ def robots():
 
 
 def _oscillatory(poles: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Undamped natural frequencies [Hz] and damping ratios of the pairs, ascending."""
-    osc = poles[poles.imag > 0.0]
+    """Undamped natural frequencies [Hz] and damping ratios of the pairs, ascending.
+
+    Without the position loops the arm positions are free: zero eigenvalues, which
+    round-off may split into a pair of ~1e-9 1/s; below 1e-3 Hz nothing oscillates.
+    """
+    osc = poles[(poles.imag > 0.0) & (np.abs(poles) > 2.0 * np.pi * 1e-3)]
     freq, zeta = np.abs(osc) / (2.0 * np.pi), -osc.real / np.abs(osc)
     order = np.argsort(freq)
     return freq[order], zeta[order]
