@@ -32,6 +32,10 @@ GRAVITY = 9.81
 TUBE_MASS_TOLERANCE = 0.01
 """Relative disagreement allowed between a tube's given mass and rho*A*L."""
 
+SINGULAR_HEIGHT = 1e-9
+"""Smallest vertical rod extent [m] of a linear Delta's chain: below it the chain is
+singular (rods horizontal), so the pose is outside the workspace."""
+
 
 @dataclass(frozen=True)
 class Geometry:
@@ -762,6 +766,7 @@ def validate_control(gains: Any) -> None:
 
 __all__ = [
     "GRAVITY",
+    "SINGULAR_HEIGHT",
     "Control",
     "DeltaParameters",
     "Drive",

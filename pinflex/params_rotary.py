@@ -213,6 +213,15 @@ class RotaryDeltaParameters(DeltaCommon):
         """The home pose (0, 0, -L_b) [m]: the platform below the base by one rod length."""
         return np.array([0.0, 0.0, -self.geometry.rod_length])
 
+    @property
+    def pick_and_place_centre(self) -> np.ndarray:
+        """Centre of the standard 25/305/25 mm pick-and-place cycle [m]: the home pose.
+
+        The cycle's pick height is the home pose's; the spec's robot reaches the
+        full cycle there with more than 0.1 m to spare along x and y.
+        """
+        return self.home_pose.copy()
+
 
 def rotary_parameters_from_dict(data: Mapping[str, Any]) -> RotaryDeltaParameters:
     """Build validated rotary-Delta parameters from a parsed robot file.

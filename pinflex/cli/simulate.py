@@ -33,6 +33,9 @@ Simulate the coupled rigid-flexible-servo robot (IDAS, exact Jacobians) from res
 at the trajectory's start pose, held there by the drives, following TRAJECTORY
 (a name: step, point_to_point, pick_and_place; or a TOML file with `name = ...`
 and the trajectory's arguments as keys), with optional platform force pulses.
+Trajectories are in end-effector space, checked against the robot's workspace;
+pick_and_place is the robot kind's standard cycle (a [robot] urdf robot gives
+its cycle points: pick = [x, y, z], place = [x, y, z] in the file).
 
 Output FILE (written atomically): NPZ with keys
   format = "pinflex-simulation-1"; t (n,) [s]; q (n, nq); eta (n, nf) [m];
@@ -87,13 +90,12 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 GENERIC_TRAJECTORIES = {
     "step": {"target": (0.0, 0.0, 0.001), "at": 0.0},
     "point_to_point": {"target": (0.02, 0.0, 0.02), "duration": 0.2},
+    "pick_and_place": {},
 }
 """The trajectories of a robot other than the linear Delta, and their defaults: targets
-relative to the robot's home pose (where they start)."""
-
-REACH_SAMPLES = 400
-"""Samples along a trajectory at which a robot without a workspace rule checks its reach."""
-
+relative to the robot's home pose (where they start). ``pick_and_place`` is the robot
+kind's standard cycle (the rotary Delta: about its home pose); a ``[robot] urdf`` robot
+gives its cycle points ``pick`` and ``place``."""
 
 def _read(spec: str) -> tuple[str, dict]:
     """A trajectory's name and arguments: a name, or a TOML file with ``name`` and arguments."""
@@ -121,21 +123,16 @@ def _trajectory(spec: str, params, rob):
     key = name.replace("-", "_")
     if key not in GENERIC_TRAJECTORIES:
         raise ConfigError(
-            f"trajectory '{name}' is for the linear Delta so far; on a {params.kind} robot the "
-            f"trajectories are {', '.join(GENERIC_TRAJECTORIES)} (start at the home pose by "
-            "default)", key="--trajectory",
-        )  # fmt: skip
-    home = np.asarray(rob.home_pose, dtype=float)
-    if not data:
-        data = dict(GENERIC_TRAJECTORIES[key])
-        data["target"] = tuple(home + np.asarray(data["target"]))
-    data.setdefault("start", tuple(home))
-    traj = by_name(name, None, **data)
-    t = np.linspace(0.0, traj.duration, REACH_SAMPLES) if traj.duration > 0 else np.zeros(1)
-    rob.actuator_motion(*(np.asarray(a).reshape(-1, 3) for a in traj.sample(t)))
-    for point in (traj.sample(0.0)[0], traj.sample(max(traj.duration, 0.0) + 1.0)[0]):
-        rob.configuration(np.asarray(point, dtype=float))
-    return traj
+            f"unknown trajectory {name!r}; valid: {', '.join(sorted(GENERIC_TRAJECTORIES))}",
+            key="--trajectory",
+        )
+    if key != "pick_and_place":
+        home = np.asarray(rob.home_pose, dtype=float)
+        if not data:
+            data = dict(GENERIC_TRAJECTORIES[key])
+            data["target"] = tuple(home + np.asarray(data["target"]))
+        data.setdefault("start", tuple(home))
+    return by_name(name, rob, **data)
 
 
 def run(args: argparse.Namespace) -> int:

@@ -19,11 +19,8 @@ import numpy as np
 
 from pinflex._checks import real_vector
 from pinflex.exceptions import SingularConfigurationError, UnreachablePoseError
-from pinflex.params import DeltaParameters
+from pinflex.params import SINGULAR_HEIGHT, DeltaParameters
 from pinflex.rigid.geometry import as_point, three_spheres
-
-SINGULAR_HEIGHT = 1e-9
-"""Smallest vertical rod extent [m] accepted: below it the chain is singular (rods horizontal)."""
 
 
 @dataclass(frozen=True)

@@ -1,10 +1,11 @@
-r"""Platform-space motion laws: reference trajectories for simulations of the linear Delta.
+r"""End-effector motion laws: reference trajectories for simulations of any robot.
 
 A :class:`Trajectory` has a ``duration`` [s] and ``sample(t)``, which gives the
-platform centre's position, velocity and acceleration [m, m/s, m/s^2] in the
-world frame; before ``t = 0`` and after the end it rests at its first and last
-pose. ``sliders(t, kinematics)`` maps it through the closed-form inverse
-kinematics to slider positions, velocities and accelerations.
+end effector's position, velocity and acceleration [m, m/s, m/s^2] in the
+world frame (the linear Delta's platform centre); before ``t = 0`` and after the
+end it rests at its first and last pose. ``actuators(t, robot)`` maps it through
+the robot's inverse kinematics to actuator positions, rates and accelerations
+(``sliders(t, kinematics)``: the linear Delta's closed forms).
 
 A straight move from ``p0`` by ``D`` in the time ``T`` is
 ``p(t) = p0 + D sigma(tau)``, ``tau = t / T``, with one of two laws
@@ -19,8 +20,10 @@ A straight move from ``p0`` by ``D`` in the time ``T`` is
   :data:`SCURVE_JERK_FRACTION`), hence ``v_max = |D| / ((1 - alpha) T)``,
   ``a_max = v_max / (Ta - Tj)``, ``j_max = a_max / Tj``.
 
-Trajectories given robot parameters are checked against the workspace at
-construction (:func:`check_workspace`), densely in time.
+Trajectories given a robot are checked against its workspace at construction
+(:func:`check_workspace`), densely in time: the linear Delta (its robot file or
+the robot) by its rod-height rule, any other robot by its own reach (its
+``actuator_motion`` refusing a position, :mod:`pinflex.motion.reach`).
 """
 
 from __future__ import annotations
@@ -31,14 +34,17 @@ import math
 from abc import ABC, abstractmethod
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
-from typing import Any
+from typing import TYPE_CHECKING, Any, Protocol
 
 import numpy as np
 
 from pinflex._checks import finite, non_negative, positive, whole_number
-from pinflex.delta.kinematics import SINGULAR_HEIGHT, DeltaKinematics
 from pinflex.exceptions import ConfigError, UnreachablePoseError
-from pinflex.params import DeltaParameters
+from pinflex.motion.reach import check_reach, largest_scale
+from pinflex.params import SINGULAR_HEIGHT, DeltaParameters
+
+if TYPE_CHECKING:
+    from pinflex.flexible.robot import Robot
 
 logger = logging.getLogger(__name__)
 
@@ -62,7 +68,16 @@ PICK_AND_PLACE_HEIGHT = 0.025
 PICK_AND_PLACE_WIDTH = 0.305
 """Horizontal travel of the standard pick-and-place cycle [m]."""
 
+PERIMETER_SAMPLES = 16
+"""Samples per side of the pick-and-place rectangle when a robot's reach scales it."""
+
 Vectors = tuple[np.ndarray, np.ndarray, np.ndarray]
+
+class _InverseRates(Protocol):
+    """Closed-form inverse kinematics with rates (the linear Delta's ``DeltaKinematics``)."""
+
+    def inverse_rates(self, pose: np.ndarray, vel: np.ndarray, acc: np.ndarray) -> Vectors:
+        """Actuator positions, rates and accelerations at one pose."""
 
 
 # --------------------------------------------------------------------- laws
@@ -179,7 +194,7 @@ class Trajectory(ABC):
         return pose, vel, acc
 
     def sliders(
-        self, t: float | Sequence[float] | np.ndarray, kinematics: DeltaKinematics
+        self, t: float | Sequence[float] | np.ndarray, kinematics: _InverseRates
     ) -> Vectors:
         """Slider positions, velocities, accelerations [m, m/s, m/s^2] at ``t`` [s].
 
@@ -197,26 +212,54 @@ class Trajectory(ABC):
         s, sd, sdd = (np.array(x).reshape(-1, 3) for x in zip(*rates, strict=True))
         return s, sd, sdd
 
+    def actuators(self, t: float | Sequence[float] | np.ndarray, robot: Robot) -> Vectors:
+        """Actuator positions, rates, accelerations [m or rad, per s, per s^2] at ``t`` [s].
+
+        Computed with the robot's ``actuator_motion``; each (n_actuators,) for a
+        scalar ``t`` and (n, n_actuators) for n times.
+
+        Raises:
+            UnreachablePoseError: a sampled pose is outside the robot's workspace.
+        """
+        pose, vel, acc = self.sample(t)
+        out = robot.actuator_motion(*(np.reshape(a, (-1, 3)) for a in (pose, vel, acc)))
+        if np.ndim(pose) == 1:
+            return out[0][0], out[1][0], out[2][0]
+        return out
+
 
 # ------------------------------------------------------------ workspace check
+def rod_rule(workspace: Any) -> DeltaParameters | None:
+    """The linear Delta's robot file behind ``workspace`` (itself, or a robot's), else None."""
+    if isinstance(workspace, DeltaParameters):
+        return workspace
+    params = getattr(workspace, "params", None)
+    return params if isinstance(params, DeltaParameters) else None
+
+
 def check_workspace(
     trajectory: Trajectory,
-    params: DeltaParameters,
+    params: DeltaParameters | Robot,
     *,
     min_rod_height: float = 0.0,
     samples: int = CHECK_SAMPLES,
-) -> float:
+) -> float | None:
     """Check a trajectory against the workspace, densely; the smallest rod height [m].
 
     The pose is sampled at ``samples`` equally spaced times over the duration,
-    at every breakpoint and at rest before the start. A chain fails when its
-    rods cannot reach (the rule of :class:`DeltaKinematics`) or their vertical
-    extent ``s_i - p_z`` drops below ``min_rod_height`` [m].
+    at every breakpoint and at rest before the start. On a linear Delta (its
+    robot file or the robot) a chain fails when its rods cannot reach (the rule
+    of :class:`~pinflex.delta.kinematics.DeltaKinematics`) or their vertical
+    extent ``s_i - p_z`` drops below ``min_rod_height`` [m]. Any other robot
+    fails where its own kinematics refuses a sample
+    (:func:`pinflex.motion.reach.check_reach`).
 
     Returns:
-        The smallest vertical rod extent over all samples and chains [m].
+        The smallest vertical rod extent over all samples and chains [m] (a
+        linear Delta), else None.
 
     Raises:
+        ConfigError: ``samples < 2``, or ``min_rod_height`` for a robot without rods' rule.
         UnreachablePoseError: at the first failing time, naming the time, the
             pose and the chain (``chain`` attribute).
     """
@@ -228,6 +271,26 @@ def check_workspace(
         )
     )
     poses = trajectory.sample(times)[0]
+    rule = rod_rule(params)
+    if rule is None:
+        if min_rod_height != 0.0:
+            raise ConfigError(
+                f"min_rod_height = {min_rod_height!r}: only a linear Delta has the rod-height "
+                "rule; other robots are checked by their own reach", key="min_rod_height",
+            )  # fmt: skip
+        check_reach(params, times, poses, type(trajectory).__name__)  # type: ignore[arg-type]
+        return None
+    return _check_rods(trajectory, rule, times, poses, min_rod_height)
+
+
+def _check_rods(
+    trajectory: Trajectory,
+    params: DeltaParameters,
+    times: np.ndarray,
+    poses: np.ndarray,
+    min_rod_height: float,
+) -> float:
+    """The linear Delta's rule of :func:`check_workspace`: the smallest rod height [m]."""
     g = params.geometry
     offsets = (g.platform_radius - g.base_radius) * params.radial_units[:, :2]
     horiz = poses[:, None, :2] + offsets[None, :, :]
@@ -262,8 +325,9 @@ class Step(Trajectory):
 
     The reference step of servo-loop tests: the pose is ``start`` for ``t < at``
     and ``target`` from ``at`` on; velocity and acceleration are zero (the
-    jump is not differentiated). Its duration is ``at``. With ``params`` both
-    poses are checked against the workspace.
+    jump is not differentiated). Its duration is ``at``. With ``params`` (a
+    linear Delta's robot file or any robot) both poses are checked against the
+    workspace.
     """
 
     def __init__(
@@ -272,7 +336,7 @@ class Step(Trajectory):
         target: Sequence[float] | np.ndarray,
         at: float = 0.0,
         *,
-        params: DeltaParameters | None = None,
+        params: DeltaParameters | Robot | None = None,
     ) -> None:
         self.start = _point(start, "start")
         self.target = _point(target, "target")
@@ -345,7 +409,8 @@ class PointToPoint(_Moves):
 
     ``law`` is ``"quintic"`` (minimum jerk) or ``"scurve"`` (7-segment double S);
     see the module docstring for the formulas. Velocity and acceleration are
-    zero at both ends. With ``params`` the path is checked against the workspace.
+    zero at both ends. With ``params`` (a linear Delta's robot file or any robot)
+    the path is checked against the workspace.
 
     Raises:
         ConfigError: bad poses, duration or law.
@@ -359,7 +424,7 @@ class PointToPoint(_Moves):
         duration: float,
         law: str = "quintic",
         *,
-        params: DeltaParameters | None = None,
+        params: DeltaParameters | Robot | None = None,
     ) -> None:
         self.start = _point(start, "start")
         self.target = _point(target, "target")
@@ -396,52 +461,68 @@ class PointToPoint(_Moves):
 
 
 class PickAndPlace(_Moves):
-    r"""The standard 25/305/25 mm pick-and-place cycle, scaled into the workspace.
+    r"""The standard 25/305/25 mm pick-and-place cycle, scaled into the workspace, on any robot.
 
-    Path, in the vertical plane through the workspace centre along the
+    Path, in the vertical plane through the cycle's centre ``c`` along the
     horizontal unit vector ``e = (cos direction, sin direction, 0)``, at scale
     ``k``, with ``W = k width`` and ``H = k height``: pick point
-    ``P0 = (0, 0, z0) - (W/2) e``, ``P1 = P0 + H e_z``, ``P2 = P1 + W e``,
+    ``P0 = c - (W/2) e``, ``P1 = P0 + H e_z``, ``P2 = P1 + W e``,
     place point ``P3 = P2 - H e_z``. One cycle is the six moves
     P0-P1-P2-P3-P2-P1-P0 (up, across, down, and back), each a rest-to-rest
     ``law`` move whose duration is proportional to the square root of its length,
     so that all six have the same peak acceleration; ``cycle_time`` [s] is one
     round trip, repeated ``cycles`` times.
 
-    With ``blend = 0`` the platform stops at each corner and follows the
+    With ``blend = 0`` the end effector stops at each corner and follows the
     polyline exactly. ``0 < blend < 1`` starts each move at a corner (P1, P2)
     ``blend`` times the shorter move's duration before the previous one ends,
     rounding the corner inside the rectangle P0-P2 (pick and place are still
     reached at rest); the acceleration stays continuous either way.
 
-    ``scale = None`` takes the largest ``k <= 1`` for which both ends of the
-    line keep every chain's rods at least ``margin`` [m] high: the rails have
-    no length limit, so the workspace does not depend on ``z``, and its
-    horizontal section (an intersection of discs) is convex, so the rectangle
-    fits when the ends of its line do. ``scale`` gives ``k`` explicitly. For
-    rails at 90/210/330 deg the default direction (along x) is the best
-    centred line; the reference robot gets ``k = 0.379186`` (115.7 mm across,
-    9.48 mm up; 0.341 along y), with peaks 1.36 m/s and 26.4 m/s^2 at the
-    default 0.5 s cycle.
+    ``pick`` and ``place`` [m] give P0 and P3 explicitly (then ``P1 = P0 + H e_z``,
+    ``P2 = P3 + H e_z``, ``k = 1``, and ``width``, ``direction_deg`` and ``z0`` are
+    not used): the cycle of any robot. Without them the cycle is a robot's
+    standard one:
+
+    * **Linear Delta** (its robot file or the robot): ``c = (0, 0, z0)`` with
+      ``z0 = 0`` by default. ``scale = None`` takes the largest ``k <= 1`` for which
+      both ends of the line keep every chain's rods at least ``margin`` [m] high:
+      the rails have no length limit, so the workspace does not depend on ``z``,
+      and its horizontal section (an intersection of discs) is convex, so the
+      rectangle fits when the ends of its line do. For rails at 90/210/330 deg
+      the default direction (along x) is the best centred line; the reference
+      robot gets ``k = 0.379186`` (115.7 mm across, 9.48 mm up; 0.341 along y),
+      with peaks 1.36 m/s and 26.4 m/s^2 at the default 0.5 s cycle.
+    * **A robot whose robot file gives a cycle centre** (``pick_and_place_centre``:
+      the rotary Delta's home pose, ``z0`` replacing its height): ``scale = None``
+      takes the largest ``k <= 1`` for which the robot's own kinematics reaches
+      the cycle's rectangle grown by the clearance ``margin`` [m] on every side;
+      the rotary Delta of the spec takes the full cycle, ``k = 1``.
+    * **Any other robot** (a ``[robot] urdf`` one) has no standard cycle: give
+      ``pick`` and ``place``.
 
     Attributes:
         scale: the scale factor k [-].
         height: scaled lift H [m].
-        width: scaled horizontal travel W [m].
+        width: horizontal travel W [m] (explicit points: ``|P3 - P0|``).
         corners: P0 (pick), P1, P2, P3 (place), shape (4, 3) [m].
-        min_rod_height: smallest vertical rod extent along the path [m].
+        min_rod_height: smallest vertical rod extent along the path [m] (a
+            linear Delta; None for other robots).
 
     Raises:
-        ConfigError: bad sizes, times, law, blend or an unreachable ``margin``.
-        UnreachablePoseError: an explicit ``scale`` leaves the workspace.
+        ConfigError: bad sizes, times, law, blend or points, only one of pick and
+            place, no cycle points for a robot without a standard cycle, or an
+            unreachable ``margin``.
+        UnreachablePoseError: an explicit ``scale`` or explicit points leave the
+            workspace.
     """
 
     def __init__(
         self,
-        params: DeltaParameters,
+        params: DeltaParameters | Robot,
         height: float = PICK_AND_PLACE_HEIGHT,
         width: float = PICK_AND_PLACE_WIDTH,
-        z0: float = 0.0,
+        z0: float | None = None,
         cycle_time: float = 0.5,
         *,
         cycles: int = 1,
@@ -450,26 +531,42 @@ class PickAndPlace(_Moves):
         direction_deg: float = 0.0,
         margin: float = 0.02,
         scale: float | None = None,
+        pick: Sequence[float] | np.ndarray | None = None,
+        place: Sequence[float] | np.ndarray | None = None,
     ) -> None:
         height, width = positive("height", height), positive("width", width)
         cycle_time = positive("cycle_time", cycle_time)
-        z0, direction_deg = finite("z0", z0), finite("direction_deg", direction_deg)
+        direction_deg = finite("direction_deg", direction_deg)
+        if z0 is not None:
+            z0 = finite("z0", z0)
         margin = positive("margin", margin)
         whole_number("cycles", cycles, minimum=1)
         if not 0.0 <= blend < 1.0:
             raise ConfigError(f"blend = {blend!r}: must lie in [0, 1)")
-        phi = math.radians(direction_deg)
-        e = np.array([math.cos(phi), math.sin(phi), 0.0])
-        if scale is None:
-            scale = min(1.0, 2.0 * _line_half_reach(params, e, margin) / width)
+        rule = rod_rule(params)
+        up_unit = np.array([0.0, 0.0, 1.0])
+        if pick is not None or place is not None:
+            p0, across, e = self._explicit(pick, place, scale)
+            scale, z = 1.0, float(p0[2])
+            self.width = float(np.linalg.norm(across))
         else:
-            scale = positive("scale", scale)
+            phi = math.radians(direction_deg)
+            e = np.array([math.cos(phi), math.sin(phi), 0.0])
+            centre = self._centre(params, rule, z0)
+            if scale is None and rule is not None:
+                scale = min(1.0, 2.0 * _line_half_reach(rule, e, margin) / width)
+            elif scale is None:
+                scale = _robot_scale(params, centre, e, width, height, margin)  # type: ignore[arg-type]
+            else:
+                scale = positive("scale", scale)
+            self.width = scale * width
+            across = self.width * e
+            p0 = centre - across / 2.0
+            z = float(centre[2])
         self.scale = scale
-        self.height, self.width = scale * height, scale * width
-        self.z0, self.direction, self.law, self.blend = z0, e, law, blend
-        up = np.array([0.0, 0.0, self.height])
-        across = self.width * e
-        p0 = np.array([0.0, 0.0, z0]) - across / 2.0
+        self.height = scale * height
+        self.z0, self.direction, self.law, self.blend = z, e, law, blend
+        up = self.height * up_unit
         self.corners = np.array([p0, p0 + up, p0 + up + across, p0 + across])
         deltas = np.array([up, across, -up, up, -across, -up])
         corner = np.array([True, True, False, True, True])  # joint k -> k+1 turns a corner
@@ -480,13 +577,55 @@ class PickAndPlace(_Moves):
         starts = np.concatenate(([0.0], np.cumsum(durations[:-1] - unit * overlap)))
         durations[-1] = cycle_time - starts[-1]  # end exactly at the cycle time
         super().__init__(p0, deltas, starts, durations, _law(law), cycle_time, cycles)
-        self.min_rod_height = check_workspace(self, params, min_rod_height=margin)
+        self.min_rod_height = check_workspace(
+            self, params, min_rod_height=margin if rule is not None else 0.0
+        )
         logger.info(
             "pick-and-place scaled by %.6g: %.6g m across, %.6g m up",
             scale,
             self.width,
             self.height,
         )
+
+    @staticmethod
+    def _explicit(pick: Any, place: Any, scale: float | None) -> tuple[np.ndarray, np.ndarray,
+                                                                      np.ndarray]:
+        """P0, the move P0 -> P3 and its horizontal direction, from explicit points."""
+        for name, value in (("pick", pick), ("place", place)):
+            if value is None:
+                raise ConfigError(
+                    f"{name} is missing: explicit cycle points need both pick and place [m]",
+                    key=name,
+                )
+        if scale is not None:
+            raise ConfigError(
+                f"scale = {scale!r}: explicit pick and place points are not scaled", key="scale"
+            )
+        p0, p3 = _point(pick, "pick"), _point(place, "place")
+        across = p3 - p0
+        horizontal = math.hypot(across[0], across[1])
+        if horizontal == 0.0:
+            raise ConfigError(
+                f"place = {p3.tolist()!r}: must lie horizontally apart from pick = "
+                f"{p0.tolist()!r}", key="place",
+            )  # fmt: skip
+        return p0, across, np.array([across[0], across[1], 0.0]) / horizontal
+
+    @staticmethod
+    def _centre(params: Any, rule: DeltaParameters | None, z0: float | None) -> np.ndarray:
+        """The centre of a robot's standard cycle [m] (``z0`` replacing its height)."""
+        if rule is not None:
+            return np.array([0.0, 0.0, 0.0 if z0 is None else z0])
+        given = getattr(getattr(params, "params", None), "pick_and_place_centre", None)
+        if given is None:
+            raise ConfigError(
+                "pick_and_place: this robot has no standard cycle of its own (a [robot] urdf "
+                "robot): give its cycle points pick and place [m]", key="pick",
+            )  # fmt: skip
+        centre = np.array(given, dtype=float)
+        if z0 is not None:
+            centre[2] = z0
+        return centre
 
     @property
     def cycle_time(self) -> float:
@@ -497,6 +636,26 @@ class PickAndPlace(_Moves):
     def cycles(self) -> int:
         """Number of round trips."""
         return self._cycles
+
+
+def _robot_scale(robot: Robot, centre: np.ndarray, e: np.ndarray, width: float,
+                 height: float, margin: float) -> float:
+    """The largest scale <= 1 whose cycle rectangle, grown by ``margin`` [m], the robot reaches.
+
+    The rectangle spans ``+-(k width / 2 + margin)`` along ``e`` and
+    ``[-margin, k height + margin]`` in z about ``centre``; its sides are sampled
+    :data:`PERIMETER_SAMPLES` times each.
+    """
+    s = np.linspace(0.0, 1.0, PERIMETER_SAMPLES, endpoint=False)[:, None]
+    ez = np.array([0.0, 0.0, 1.0])
+
+    def perimeter(k: float) -> np.ndarray:
+        half = 0.5 * k * width + margin
+        low, high = centre - margin * ez, centre + (k * height + margin) * ez
+        a, b, c, d = low - half * e, low + half * e, high + half * e, high - half * e
+        return np.concatenate([p + s * (q - p) for p, q in ((a, b), (b, c), (c, d), (d, a))])
+
+    return largest_scale(robot, perimeter, "margin", margin)
 
 
 def _line_half_reach(params: DeltaParameters, e: np.ndarray, margin: float) -> float:
@@ -529,7 +688,9 @@ _FACTORIES: dict[str, Callable[..., Trajectory]] = {
 }
 
 
-def by_name(name: str, params: DeltaParameters | None, **kwargs: Any) -> Trajectory:
+def by_name(
+    name: str, params: DeltaParameters | Robot | None, **kwargs: Any
+) -> Trajectory:
     """Build the trajectory called ``name``, checked against ``params``' workspace.
 
     ``name`` is ``"step"``, ``"point_to_point"`` or ``"pick_and_place"`` (``-``
@@ -570,7 +731,9 @@ start, so that a simulation starts at rest at ``start`` and then moves)."""
 
 
 
-def trajectory_by_name(name: str, params: DeltaParameters, **kwargs: Any) -> Trajectory:
+def trajectory_by_name(
+    name: str, params: DeltaParameters | Robot, **kwargs: Any
+) -> Trajectory:
     """A named trajectory (``step``, ``point_to_point``, ``pick_and_place``), with defaults.
 
     By default ``step`` is a 1 mm rise of z at 1 ms and ``point_to_point`` a 0.2 s quintic
