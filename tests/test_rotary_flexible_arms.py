@@ -204,3 +204,65 @@ def test_free_fall_conserves_energy_and_keeps_the_loops_closed() -> None:
     assert drift < 1e-9  # measured 7e-10
     arm = next(fl for fl in mech.links if fl.name == "arm_1")
     assert np.max(np.abs(state[2][arm.eta])) > 1e-8  # the arms bend (a free fall loads them little)
+
+
+
+ENERGY_BALANCE_REL = 1e-5
+"""Energy balance of the driven free vibration, of the vibration's energy (measured 5e-7 with
+both integrators: Simpson's rule on the 20 kHz samples of the electrical power)."""
+
+UNDAMPED = FLEXIBLE.with_values(**{"arm.damping_ratio": 0.0, "rod.damping_ratio": 0.0,
+                                   "drive.friction": 0.0})
+
+
+@pytest.fixture(scope="module")
+def open_drives():
+    """The undamped coupled robot, drives open (voltage inputs), and a kicked start."""
+    from pinflex.coupled.linearization import coupled_linear_model, manifold_basis
+    from pinflex.coupled.system import CoupledSystem, OperatingPoint
+
+    cs = CoupledSystem(RotaryDelta(UNDAMPED), "open", baumgarte_rate=500.0)
+    op = cs.operating_point(np.array(POSES[1]))
+    lam, vec = np.linalg.eig(coupled_linear_model(cs, op=op).A)
+    lowest = [k for k in np.argsort(np.abs(lam)) if lam[k].imag > 1.0][:6]
+    shape = sum(np.real(vec[:, k]) / np.max(np.abs(vec[:, k])) for k in lowest)
+    x0 = op.x + 1e-3 * manifold_basis(cs, op).transform @ shape
+    return cs, op, OperatingPoint(x0, op.u, op.pose, op.mechanical)
+
+
+@pytest.mark.parametrize(("method", "options"), [
+    ("rk4", {}),
+    ("bdf", {"rtol": 1e-8, "atol": 1e-11}),
+])
+def test_free_vibration_keeps_the_energy_balance_with_both_integrators(
+    open_drives, method, options
+) -> None:
+    """Free vibration with flexible arms keeps its energy balance, both integrators.
+
+    No damping, no friction, drives open at their holding voltages: the nonlinear free
+    vibration of the coupled robot (arms and rods bending, rotors on their gearbox springs,
+    windings) keeps ``E(t) - E(0) = int sum_i (u_i - R_a i_i) i_i dt`` (the supply's work
+    less the windings' heat; E: mechanism, rotors, gearbox springs, windings), and the
+    loops stay closed to 1e-9 m.
+    """
+    from scipy.integrate import cumulative_simpson
+
+    from pinflex.coupled.simulate import simulate
+
+    cs, op, start = open_drives
+
+    def energy(x):
+        return sum(float(e) for e in cs.energy(x))
+
+    kick = energy(start.x) - energy(op.x)
+    res = simulate(cs, 0.006, start, sample_rate_hz=20000.0, method=method, **options)
+    current = np.column_stack([res.output(f"motor_current_{i}") for i in (1, 2, 3)])
+    voltage = np.column_stack([res.output(f"armature_voltage_{i}") for i in (1, 2, 3)])
+    power = np.sum((voltage - UNDAMPED.drive.winding_resistance * current) * current, axis=1)
+    work = cumulative_simpson(power, x=res.t, initial=0.0)
+    balance = np.array([energy(x) for x in res.x]) - energy(start.x) - work
+    assert np.max(np.abs(balance)) <= ENERGY_BALANCE_REL * kick
+    assert abs(work[-1]) > 0.1 * kick  # the windings do take energy: the balance is tested
+    assert np.max(res.loop_residual) <= 1e-9
+    arm = np.column_stack([res.output(f"arm_{i}.midspan_{a}") for i in (1, 2, 3) for a in "yz"])
+    assert np.ptp(arm) > 1e-9  # the arms vibrate

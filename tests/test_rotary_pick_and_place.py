@@ -1,0 +1,203 @@
+"""Pick-and-place on any robot, and the rotary Delta's nonlinear pick-and-place simulation.
+
+- The cycle of a robot without the linear Delta's rod rule is scaled and checked
+  through the robot's own reach; the rotary Delta's standard cycle is the full
+  25/305/25 mm one about its home pose; a robot without a standard cycle needs
+  explicit pick and place points. The linear Delta's cycle is the same from its
+  robot file and from the robot.
+- The nonlinear simulation (RK4) of a pick-and-place cycle of the rotary Delta,
+  rigid arms (compiled) and flexible arms: the loops stay closed to 1e-9 m over
+  the cycle, and the free response after the move is the linear model's response
+  from the same state (``expm(A t)`` at the cycle's end pose, computed here) to
+  0.1 % of its amplitude. What is left between them is the mechanism's
+  nonlinearity (mostly the quadratic coupling of the residual x motion into z):
+  it halves when the move, and so its residual amplitude, halves (measured:
+  rigid arms 5.2e-4 at scale 0.05 and 2.5e-4 at 0.025; flexible arms 9.6e-4 at
+  scale 0.01 and 4.8e-4 at 0.005).
+"""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+import scipy.linalg
+
+from pinflex.cli import main as cli_main
+from pinflex.coupled.linearization import coupled_linear_model, manifold_basis
+from pinflex.coupled.simulate import reference_function, simulate
+from pinflex.coupled.system import CoupledSystem
+from pinflex.exceptions import ConfigError, UnreachablePoseError
+from pinflex.flexible.robot import ParallelRobot
+from pinflex.motion.trajectories import PickAndPlace, by_name
+from pinflex.params import DeltaParameters
+from pinflex.params_rotary import RotaryDeltaParameters
+from pinflex.rotary.kinematics import RotaryDeltaKinematics
+from pinflex.rotary.robot import RotaryDelta
+
+LOOPS_M = 1e-9
+"""The issue's loop closure over the cycle [m] (measured 4.5e-13 rigid, 7.8e-16 flexible)."""
+
+FREE_RESPONSE_REL = 1e-3
+"""Free response after the move: nonlinear vs linear, of the response's largest amplitude
+(the 0.1 % target; measured 5.2e-4 with rigid arms, 4.8e-4 with flexible arms)."""
+
+FLEXIBLE = RotaryDeltaParameters().with_values(**{"arm.flexible": True})
+
+
+@pytest.fixture(scope="module")
+def rotary() -> RotaryDelta:
+    """The rotary Delta of the spec, rigid arms."""
+    return RotaryDelta()
+
+
+def _reachable(params: RotaryDeltaParameters, points: np.ndarray) -> bool:
+    """Whether the rotary closed-form inverse kinematics reaches every point."""
+    kin = RotaryDeltaKinematics(params)
+    try:
+        for p in points:
+            kin.inverse(p)
+    except UnreachablePoseError:
+        return False
+    return True
+
+
+def test_the_rotary_delta_takes_the_full_standard_cycle_about_its_home_pose(rotary) -> None:
+    """Scale 1 about the home pose; the arm angles along it are the closed form's."""
+    pp = PickAndPlace(rotary)
+    home = RotaryDeltaParameters().home_pose
+    assert pp.scale == 1.0 and pp.min_rod_height is None
+    assert np.allclose(pp.corners, home + np.array(
+        [[-0.1525, 0, 0], [-0.1525, 0, 0.025], [0.1525, 0, 0.025], [0.1525, 0, 0]]),
+        rtol=0, atol=1e-15)
+    assert np.array_equal(pp.sample(0.0)[0], pp.corners[0])
+    arms = pp.actuators(np.linspace(0.0, pp.duration, 7), rotary)[0]
+    kin = RotaryDeltaKinematics(RotaryDeltaParameters())
+    poses = pp.sample(np.linspace(0.0, pp.duration, 7))[0]
+    assert np.allclose(arms, [kin.inverse(p) for p in poses], rtol=0, atol=1e-15)
+
+
+def test_a_large_clearance_scales_the_cycle_to_the_reach_of_the_closed_form(rotary) -> None:
+    """The scale found through the robot is where the rotary closed form stops reaching."""
+    margin = 0.15
+    pp = PickAndPlace(rotary, margin=margin)
+    assert 0.5 < pp.scale < 1.0
+    centre = RotaryDeltaParameters().home_pose
+
+    def grown(k: float) -> np.ndarray:  # the rectangle's corners, grown by the clearance
+        half, top = 0.5 * k * 0.305 + margin, k * 0.025 + margin
+        return centre + np.array([[-half, 0, -margin], [half, 0, -margin], [half, 0, top],
+                                  [-half, 0, top]])
+
+    params = RotaryDeltaParameters()
+    assert _reachable(params, grown(pp.scale))
+    assert not _reachable(params, grown(pp.scale * (1.0 + 1e-6)))
+
+
+def test_a_cycle_outside_the_reach_is_refused_naming_the_time_and_the_chain(rotary) -> None:
+    """Below the reach, or a clearance no scale meets: refused, naming the culprit."""
+    with pytest.raises(UnreachablePoseError, match=r"leaves the workspace .*chain") as err:
+        PickAndPlace(rotary, z0=-0.79, scale=1.0)
+    assert err.value.chain in (1, 2, 3)
+    with pytest.raises(ConfigError, match=r"margin = 0\.3: no scale"):
+        PickAndPlace(rotary, margin=0.3)
+
+
+def test_a_robot_without_a_standard_cycle_needs_its_points(rotary) -> None:
+    """No cycle centre: pick and place are required, both, horizontally apart, unscaled."""
+    generic = ParallelRobot(rotary.robot)  # the same model, no robot file behind it,
+    generic.actuator_motion = rotary.actuator_motion  # with the closed forms (fast reach)
+    with pytest.raises(ConfigError, match="give its cycle points pick and place") as err:
+        PickAndPlace(generic)
+    assert err.value.key == "pick"
+    with pytest.raises(ConfigError, match="place is missing"):
+        by_name("pick_and_place", generic, pick=(-0.05, 0.0, -0.55))
+    with pytest.raises(ConfigError, match="scale"):
+        PickAndPlace(generic, pick=(-0.05, 0, -0.55), place=(0.05, 0, -0.5), scale=0.5)
+    with pytest.raises(ConfigError, match="horizontally apart"):
+        PickAndPlace(generic, pick=(0.0, 0, -0.55), place=(0.0, 0, -0.5))
+    pp = PickAndPlace(generic, pick=(-0.05, 0.02, -0.55), place=(0.05, 0.02, -0.50),
+                      height=0.01)
+    assert np.allclose(pp.corners, [[-0.05, 0.02, -0.55], [-0.05, 0.02, -0.54],
+                                    [0.05, 0.02, -0.49], [0.05, 0.02, -0.50]], atol=1e-15)
+    assert pp.width == pytest.approx(np.hypot(0.1, 0.05), rel=1e-15)
+
+
+def test_the_linear_delta_cycle_is_the_same_from_its_file_and_from_the_robot(delta) -> None:
+    """The robot and its robot file give the bit-identical cycle (the rod rule for both)."""
+    a, b = PickAndPlace(DeltaParameters()), PickAndPlace(delta)
+    t = np.linspace(-0.1, 0.6, 301)
+    assert a.scale == b.scale and a.min_rod_height == b.min_rod_height
+    assert all(np.array_equal(x, y) for x, y in zip(a.sample(t), b.sample(t), strict=True))
+
+
+def _free_response_error(cs: CoupledSystem, op, res, end: float) -> float:
+    """Max |y_nonlinear - y_linear| / max |y_nonlinear - y_op| (platform x, y, z) after ``end``."""
+    lm = coupled_linear_model(cs, op=op)
+    k0 = int(np.searchsorted(res.t, end - 1e-12))
+    basis = manifold_basis(cs, op).transform
+    s0 = np.linalg.lstsq(basis, res.x[k0] - op.x, rcond=None)[0]
+    rows = [lm.output_index(f"platform_{a}") for a in "xyz"]
+    dt = float(res.t[k0 + 1] - res.t[k0])
+    step = scipy.linalg.expm(lm.A * dt)
+    linear, s = [], s0
+    for _ in range(res.t.size - k0):
+        linear.append(lm.C[rows] @ s)
+        s = step @ s
+    simulated = res.y[k0:, :3] - op.pose
+    return float(np.max(np.abs(simulated - np.array(linear))) / np.max(np.abs(simulated)))
+
+
+def _cycle(robot, cycle_time: float, scale: float, free: float, **options):
+    """Simulate a pick-and-place cycle (RK4) and ``free`` seconds after it."""
+    cs = CoupledSystem(robot, "position", baumgarte_rate=500.0)
+    traj = PickAndPlace(robot, cycle_time=cycle_time, scale=scale)
+    op = cs.operating_point(traj.sample(0.0)[0])
+    res = simulate(cs, cycle_time + free, op, reference_function(cs, op, traj), method="rk4",
+                   sample_rate_hz=5000.0, **options)
+    return cs, traj, op, res
+
+
+def test_rigid_arms_pick_and_place_compiled(rotary, tmp_path_factory, monkeypatch) -> None:
+    """Rigid arms, compiled RK4: loops closed, it moves and settles, free response linear."""
+    monkeypatch.setenv("PINFLEX_CACHE", str(tmp_path_factory.mktemp("rk4_cache")))
+    cs, traj, op, res = _cycle(rotary, 0.1, 0.05, 0.03, jit=True)
+    moving = res.t <= traj.duration
+    assert np.max(res.loop_residual[moving]) <= LOOPS_M
+    reference = traj.sample(res.t)[0]
+    assert np.ptp(res.output("platform_x")) > 0.9 * np.ptp(reference[:, 0])  # it did move
+    # back at the pick point 30 ms after the cycle: the servo's lag (the 8.7 Hz pair,
+    # decaying at 91 1/s) has fallen to a few percent of the move
+    assert np.max(np.abs(res.y[-1, :3] - traj.corners[0])) < 0.05 * traj.width
+    assert _free_response_error(cs, op, res, traj.duration) <= FREE_RESPONSE_REL
+
+
+def test_flexible_arms_pick_and_place() -> None:
+    """Flexible arms: the arms' 3.6 kHz shapes make the step 4x smaller, so a short cycle.
+
+    Not compiled here: the flexible-arm chunk takes ~100 s to compile on a loaded machine;
+    the compiled chunk equals the interpreted one to 1e-12 (tests/test_fixed_step.py).
+    """
+    robot = RotaryDelta(FLEXIBLE)
+    cs, traj, op, res = _cycle(robot, 0.04, 0.005, 0.015)
+    assert np.max(res.loop_residual) <= LOOPS_M
+    arm = np.column_stack([res.output(f"arm_{i}.midspan_{a}") for i in (1, 2, 3) for a in "yz"])
+    assert np.max(np.abs(arm)) > 1e-7  # the arms bend with the move
+    assert _free_response_error(cs, op, res, traj.duration) <= FREE_RESPONSE_REL
+
+
+def test_cli_simulates_the_rotary_pick_and_place(tmp_path, capsys) -> None:
+    """``pinflex simulate --trajectory pick_and_place`` on the rotary kind starts at the pick."""
+    robot = tmp_path / "rotary.toml"
+    robot.write_text('[robot]\nkind = "rotary_delta"\n')
+    out = tmp_path / "pp.npz"
+    status = cli_main.main(["simulate", "--config", str(robot), "--trajectory",
+                            "pick_and_place", "--duration", "0.003", "--method", "rk4",
+                            "--out", str(out), "--json"])
+    captured = capsys.readouterr()
+    assert status == 0, captured.err
+    summary = json.loads(captured.out)
+    assert summary["max_loop_residual_m"] <= LOOPS_M
+    start = RotaryDeltaParameters().home_pose - [0.1525, 0.0, 0.0]
+    assert np.max(np.abs(np.load(out)["platform"][0] - start)) < 1e-9
