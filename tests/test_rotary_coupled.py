@@ -226,6 +226,6 @@ def test_view_any_robot_with_its_package_meshes(files, tmp_path, capsys) -> None
                             str(tmp_path / "v.html"))
     assert status == 0, err
     assert "static equilibrium at pose [0.0, 0.0, -0.55] m" in out
-    status, _, err = _cli(capsys, "view", "--config", str(files[0]), "--workspace", "--html",
+    status, _, err = _cli(capsys, "view", "--config", str(config), "--workspace", "--html",
                           str(tmp_path / "w.html"))
-    assert status == 2 and "linear Delta only" in err
+    assert status == 2 and "a [robot] urdf robot has none" in err

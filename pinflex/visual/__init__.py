@@ -8,8 +8,9 @@ Importing this package imports meshcat; the rest of pinflex does not.
   simulations (meshcat animations with a time slider), and exports a
   self-contained offline HTML page.
 - :func:`delta_viewer`, :func:`show_equilibrium`, :func:`show_delta_mode`,
-  :func:`play_simulation`, :func:`load_simulation`: the linear Delta's views,
-  as used by ``pinflex view``.
+  :func:`play_simulation`, :func:`load_simulation`: the views of any robot
+  (the linear and rotary Delta, a URDF robot), as used by ``pinflex view``.
+- :func:`robot_workspace`: the reachable workspace surface of a robot kind.
 - :func:`screenshot`: a PNG of an exported page from headless Chromium.
 """
 
@@ -28,7 +29,13 @@ from pinflex.visual.flexible import RodDrawing, colour_scale
 from pinflex.visual.recorder import SceneRecorder
 from pinflex.visual.scene import RobotScene
 from pinflex.visual.viewer import COLOUR_FIELDS, ColourRange, Viewer
-from pinflex.visual.workspace import boundary_mesh, delta_reachable, delta_workspace
+from pinflex.visual.workspace import (
+    boundary_mesh,
+    delta_reachable,
+    delta_workspace,
+    robot_workspace,
+    rotary_reachable,
+)
 
 __all__ = [
     "COLOUR_FIELDS",
@@ -49,6 +56,8 @@ __all__ = [
     "mode_amplitude",
     "mode_frames",
     "play_simulation",
+    "robot_workspace",
+    "rotary_reachable",
     "screenshot",
     "show_delta_mode",
     "show_equilibrium",

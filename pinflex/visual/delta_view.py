@@ -1,9 +1,9 @@
-"""The linear Delta in the viewer: equilibrium at a pose, its modes, a simulation file.
+"""Any robot in the viewer: equilibrium at a pose, its modes, a simulation file.
 
-These are the steps behind ``pinflex view``, usable from a notebook::
+These are the steps behind ``pinflex view`` (the linear Delta, the rotary Delta
+with rigid or flexible arms, a URDF robot), usable from a notebook::
 
-    from pinflex.delta.robot import Delta
-    from pinflex.visual import delta_viewer, show_delta_mode
+        from pinflex.visual import delta_viewer, show_delta_mode
 
     delta = Delta()
     viewer = delta_viewer(delta)            # records; delta_viewer(delta, live=True) serves
@@ -21,7 +21,6 @@ from pathlib import Path
 import numpy as np
 from numpy.typing import ArrayLike
 
-from pinflex.delta.robot import Delta
 from pinflex.exceptions import ConfigError
 from pinflex.flexible.modal import ModalResult
 from pinflex.flexible.robot import Robot, robot_of
@@ -29,7 +28,7 @@ from pinflex.results import read_simulation
 from pinflex.robot_file import robot_file_from_dict
 from pinflex.visual.scene import RobotScene
 from pinflex.visual.viewer import ColourRange, Viewer
-from pinflex.visual.workspace import MARGIN_DEG, delta_workspace
+from pinflex.visual.workspace import MARGIN_DEG, robot_workspace
 
 log = logging.getLogger(__name__)
 
@@ -98,15 +97,16 @@ def delta_viewer(
         live: start a meshcat server (see ``viewer.url``; ``viewer.close()`` stops it).
         visualizer: an existing ``meshcat.Visualizer`` to draw into (e.g. in a notebook).
         decorations: keep meshcat's background, grid and axes.
-        workspace: draw the reachable workspace as a translucent surface (linear Delta).
-        margin_deg: least rod angle above horizontal on the workspace boundary [deg].
+        workspace: draw the reachable workspace as a translucent surface (a kind with a
+            workspace rule: the linear and the rotary Delta).
+        margin_deg: the boundary's margin from the chains' singularity [deg] (linear
+            Delta: least rod angle above horizontal; rotary Delta: least angle between a
+            rod and its arm).
 
     Raises:
-        ConfigError: ``workspace`` for a robot that is not a linear Delta.
+        ConfigError: ``workspace`` for a robot without a workspace rule (a URDF robot).
     """
-    if workspace and not isinstance(delta, Delta):
-        raise ConfigError("the workspace surface is drawn for the linear Delta only",
-                          key="workspace")
+    mesh = robot_workspace(delta, margin_deg) if workspace else None
     scene = RobotScene(delta.robot, delta.flexible)
     if live and visualizer is None:
         viewer = Viewer.serve(scene, decorations=decorations)
@@ -116,9 +116,8 @@ def delta_viewer(
     extent = float(np.max(upper - lower))
     direction = CAMERA_DIRECTION / np.linalg.norm(CAMERA_DIRECTION)
     viewer.set_camera(CAMERA_DISTANCE * extent * direction)
-    if workspace and isinstance(delta, Delta):
-        vertices, faces = delta_workspace(delta, margin_deg)
-        viewer.show_mesh("workspace", vertices, faces)
+    if mesh is not None:
+        viewer.show_mesh("workspace", *mesh)
     return viewer
 
 

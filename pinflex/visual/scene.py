@@ -108,8 +108,12 @@ MESH_SUFFIXES = (".stl", ".obj", ".dae")
 """Mesh files the viewer draws (those meshcat reads)."""
 
 
+PRIMITIVE_SHAPES = ("Box", "Cylinder", "Capsule", "Sphere")
+"""Geometry types drawn as primitives (Pinocchio names their ``meshPath`` ``CYLINDER`` etc.)."""
+
+
 def _mesh(obj: pin.GeometryObject, gid: int) -> MeshVisual | None:
-    if not obj.meshPath:
+    if not obj.meshPath or type(obj.geometry).__name__ in PRIMITIVE_SHAPES:
         return None
     path = Path(obj.meshPath)
     if path.suffix.lower() not in MESH_SUFFIXES:
