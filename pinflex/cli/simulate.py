@@ -87,16 +87,6 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.set_defaults(func=run)
 
 
-GENERIC_TRAJECTORIES = {
-    "step": {"target": (0.0, 0.0, 0.001), "at": 0.0},
-    "point_to_point": {"target": (0.02, 0.0, 0.02), "duration": 0.2},
-    "pick_and_place": {},
-}
-"""The trajectories of a robot other than the linear Delta, and their defaults: targets
-relative to the robot's home pose (where they start). ``pick_and_place`` is the robot
-kind's standard cycle (the rotary Delta: about its home pose); a ``[robot] urdf`` robot
-gives its cycle points ``pick`` and ``place``."""
-
 def _read(spec: str) -> tuple[str, dict]:
     """A trajectory's name and arguments: a name, or a TOML file with ``name`` and arguments."""
     path = Path(spec)
@@ -113,26 +103,16 @@ def _read(spec: str) -> tuple[str, dict]:
     return name, data
 
 
-def _trajectory(spec: str, params, rob):
-    """The trajectory of ``--trajectory`` (end-effector space), checked against the workspace."""
-    from pinflex.motion.trajectories import by_name, trajectory_by_name
+def _trajectory(spec: str, rob):
+    """The trajectory of ``--trajectory`` (end-effector space), checked against the workspace.
+
+    The linear Delta is checked by its rod rule (through its robot file), any other robot
+    by its own reach.
+    """
+    from pinflex.motion.trajectories import trajectory_by_name
 
     name, data = _read(spec)
-    if params.kind == "linear_delta":
-        return trajectory_by_name(name, params, **data)
-    key = name.replace("-", "_")
-    if key not in GENERIC_TRAJECTORIES:
-        raise ConfigError(
-            f"unknown trajectory {name!r}; valid: {', '.join(sorted(GENERIC_TRAJECTORIES))}",
-            key="--trajectory",
-        )
-    if key != "pick_and_place":
-        home = np.asarray(rob.home_pose, dtype=float)
-        if not data:
-            data = dict(GENERIC_TRAJECTORIES[key])
-            data["target"] = tuple(home + np.asarray(data["target"]))
-        data.setdefault("start", tuple(home))
-    return by_name(name, rob, **data)
+    return trajectory_by_name(name, rob, **data)
 
 
 def run(args: argparse.Namespace) -> int:
@@ -148,7 +128,7 @@ def run(args: argparse.Namespace) -> int:
     check_outputs(args, {"--out": args.out})
     params = parameters(args)
     rob = robot(args, params)
-    traj = _trajectory(args.trajectory, params, rob)
+    traj = _trajectory(args.trajectory, rob)
     duration = args.duration if args.duration is not None else max(traj.duration, 0.01)
     if not (math.isfinite(duration) and duration > 0):
         raise ConfigError(f"--duration {duration}: must be positive [s]", key="--duration")

@@ -726,9 +726,9 @@ DEFAULT_TRAJECTORY_ARGUMENTS = {
     "step": {"start": (0.0, 0.0, 0.0), "target": (0.0, 0.0, 0.001), "at": 0.001},
     "point_to_point": {"start": (0.0, 0.0, 0.0), "target": (0.02, 0.0, 0.02), "duration": 0.2},
 }
-"""Arguments of the named trajectories, for those not given (the step comes 1 ms after the
-start, so that a simulation starts at rest at ``start`` and then moves)."""
-
+"""Arguments of the named trajectories, for those not given; poses relative to the robot's
+home pose (the linear Delta's is the origin). The step comes 1 ms after the start, so that
+a simulation starts at rest at ``start`` and then moves."""
 
 
 def trajectory_by_name(
@@ -737,13 +737,17 @@ def trajectory_by_name(
     """A named trajectory (``step``, ``point_to_point``, ``pick_and_place``), with defaults.
 
     By default ``step`` is a 1 mm rise of z at 1 ms and ``point_to_point`` a 0.2 s quintic
-    move by (20, 0, 20) mm, both from the home pose; ``pick_and_place`` has its own defaults.
-    Arguments given replace only those defaults (a file with ``target`` alone keeps the
-    default ``start``).
+    move by (20, 0, 20) mm, both from the home pose (a linear Delta: the origin; another
+    robot: its ``home_pose``); ``pick_and_place`` has its own defaults. Arguments given
+    replace only those defaults (a file with ``target`` alone keeps the default ``start``).
     """
-    key = name.replace("-", "_")
-    kwargs = {**DEFAULT_TRAJECTORY_ARGUMENTS.get(key, {}), **kwargs}
-    return by_name(name, params, **kwargs)
+    key = name.replace("-", "_") if isinstance(name, str) else name
+    defaults = DEFAULT_TRAJECTORY_ARGUMENTS.get(key, {})
+    if defaults and rod_rule(params) is None:
+        home = np.asarray(params.home_pose, dtype=float)  # type: ignore[union-attr]
+        defaults = {k: tuple(home + v) if k in ("start", "target") else v
+                    for k, v in defaults.items()}
+    return by_name(name, params, **{**defaults, **kwargs})
 
 
 # --------------------------------------------------------------- validation
