@@ -201,3 +201,22 @@ def test_cli_simulates_the_rotary_pick_and_place(tmp_path, capsys) -> None:
     assert summary["max_loop_residual_m"] <= LOOPS_M
     start = RotaryDeltaParameters().home_pose - [0.1525, 0.0, 0.0]
     assert np.max(np.abs(np.load(out)["platform"][0] - start)) < 1e-9
+
+
+def test_a_move_is_refused_at_its_first_unreachable_sample(rotary) -> None:
+    """The time named is the first sample past where the closed form stops reaching."""
+    from pinflex.motion.trajectories import CHECK_SAMPLES, PointToPoint
+
+    start, target = RotaryDeltaParameters().home_pose, np.array([0.8, 0.0, -0.55])
+    free = PointToPoint(start, target, 1.0)  # unchecked
+    params = RotaryDeltaParameters()
+    lo, hi = 0.0, 1.0
+    for _ in range(60):  # where the path leaves the closed form's reach [s]
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if _reachable(params, free.sample([mid])[0]) else (lo, mid)
+    with pytest.raises(UnreachablePoseError, match=r"PointToPoint leaves the workspace at "
+                       r"t = ([0-9.]+) s") as err:
+        PointToPoint(start, target, 1.0, params=rotary)
+    named = float(str(err.value).split("at t = ")[1].split(" s")[0])
+    spacing = 1.0 / (CHECK_SAMPLES - 1)
+    assert hi <= named + 1e-6 <= hi + spacing + 1e-6

@@ -67,14 +67,17 @@ def check_reach(robot: Robot, times: np.ndarray, poses: np.ndarray, what: str) -
         poses: end-effector positions at ``times`` [m], (n, 3).
         what: the path's name, for the message.
 
+    A position held over several samples (a rest) is checked once, at its first time.
+
     Raises:
         UnreachablePoseError: at the first failing sample, naming the time, the
             position and the robot's own reason (its ``chain`` passed on).
     """
-    found = first_unreachable(robot, poses)
+    first = np.sort(np.unique(poses, axis=0, return_index=True)[1])  # each pose once
+    found = first_unreachable(robot, poses[first])
     if found is None:
         return
-    k, exc = found
+    k, exc = int(first[found[0]]), found[1]
     when = "before the start (t < 0)" if times[k] < 0.0 else f"at t = {times[k]:.6g} s"
     pose = "(" + ", ".join(f"{x:.6g}" for x in poses[k]) + ")"
     raise UnreachablePoseError(
