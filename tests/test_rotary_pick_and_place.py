@@ -220,3 +220,13 @@ def test_a_move_is_refused_at_its_first_unreachable_sample(rotary) -> None:
     named = float(str(err.value).split("at t = ")[1].split(" s")[0])
     spacing = 1.0 / (CHECK_SAMPLES - 1)
     assert hi <= named + 1e-6 <= hi + spacing + 1e-6
+
+
+def test_a_robot_file_of_another_kind_is_checked_through_its_robot() -> None:
+    """A rotary robot-file object stands for its robot (built through the kind registry)."""
+    from pinflex.motion.trajectories import trajectory_by_name
+
+    move = trajectory_by_name("point_to_point", RotaryDeltaParameters())
+    assert np.array_equal(move.sample(0.0)[0], RotaryDeltaParameters().home_pose)
+    with pytest.raises(UnreachablePoseError, match="leaves the workspace"):
+        trajectory_by_name("point_to_point", RotaryDeltaParameters(), target=(0.8, 0, -0.55))

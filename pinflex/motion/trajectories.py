@@ -229,6 +229,20 @@ class Trajectory(ABC):
 
 
 # ------------------------------------------------------------ workspace check
+def as_workspace(workspace: Any) -> DeltaParameters | Robot:
+    """What a trajectory is checked against: a linear Delta's robot file, or a robot.
+
+    A robot (anything with ``actuator_motion``) and a linear Delta's robot file are
+    taken as they are; the robot-file object of another kind becomes its robot
+    (:func:`pinflex.flexible.robot.robot_of`).
+    """
+    if isinstance(workspace, DeltaParameters) or hasattr(workspace, "actuator_motion"):
+        return workspace
+    from pinflex.flexible.robot import robot_of
+
+    return robot_of(workspace)
+
+
 def rod_rule(workspace: Any) -> DeltaParameters | None:
     """The linear Delta's robot file behind ``workspace`` (itself, or a robot's), else None."""
     if isinstance(workspace, DeltaParameters):
@@ -271,6 +285,7 @@ def check_workspace(
         )
     )
     poses = trajectory.sample(times)[0]
+    params = as_workspace(params)
     rule = rod_rule(params)
     if rule is None:
         if min_rod_height != 0.0:
@@ -543,6 +558,7 @@ class PickAndPlace(_Moves):
         whole_number("cycles", cycles, minimum=1)
         if not 0.0 <= blend < 1.0:
             raise ConfigError(f"blend = {blend!r}: must lie in [0, 1)")
+        params = as_workspace(params)
         rule = rod_rule(params)
         up_unit = np.array([0.0, 0.0, 1.0])
         if pick is not None or place is not None:
@@ -744,6 +760,7 @@ def trajectory_by_name(
     key = name.replace("-", "_") if isinstance(name, str) else name
     defaults = DEFAULT_TRAJECTORY_ARGUMENTS.get(key, {})
     if defaults and rod_rule(params) is None:
+        params = as_workspace(params)
         home = np.asarray(params.home_pose, dtype=float)  # type: ignore[union-attr]
         defaults = {k: tuple(home + v) if k in ("start", "target") else v
                     for k, v in defaults.items()}
@@ -772,7 +789,9 @@ __all__ = [
     "PointToPoint",
     "Step",
     "Trajectory",
+    "as_workspace",
     "by_name",
     "check_workspace",
+    "rod_rule",
     "trajectory_by_name",
 ]
