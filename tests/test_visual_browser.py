@@ -6,7 +6,10 @@ transforms of the rest pose (so the peak shows only if meshcat's animation
 runs in the page). The checks: the
 frame is not blank, the rods' colour lies where the camera projection of the
 model's rod centrelines says (and nowhere else), and the mode's frame differs
-from the rest pose's by the drawn bending.
+from the rest pose's by the drawn bending. A third page, the rotary Delta with
+flexible arms at the peak of an arm-bending mode: the arms' blue lies on their
+bent centrelines (42 % of it more than 6 px off the unbent ones), and the rods'
+orange on theirs.
 """
 
 from __future__ import annotations
@@ -155,3 +158,52 @@ def test_mode_frame_differs_from_rest(shots):
     mode_rods = np.argwhere(rod_mask(mode))
     off = distance_to(mode_rods, rest_lines) > NEAR_PX
     assert off.mean() > 0.2, f"{off.mean():.1%} of the mode's rod pixels are off the rest rods"
+
+
+def arm_mask(img: np.ndarray) -> np.ndarray:
+    """Pixels of the rotary Delta's arms' blue (b > 1.5 r, b > 1.2 g; not the white page)."""
+    r, g, b = img[..., 0], img[..., 1], img[..., 2]
+    return (b > 80) & (b > 1.5 * r) & (b > 1.2 * g)
+
+
+@pytest.fixture(scope="module")
+def rotary_shot(tmp_path_factory):
+    """The rotary Delta with flexible arms at the peak of its first arm-bending mode."""
+    from pinflex.params_rotary import RotaryDeltaParameters
+    from pinflex.rotary.robot import RotaryDelta
+
+    robot = RotaryDelta(RotaryDeltaParameters().with_values(**{"arm.flexible": True}))
+    viewer = delta_viewer(robot, decorations=False)
+    modes = robot.modes(robot.home_pose)
+    k = next(i for i, shares in enumerate(modes.energy_shares)
+             if sum(v for key, v in shares.items() if key.startswith("arm")) > 0.5)
+    show_delta_mode(viewer, robot, robot.home_pose, k, period_s=1000.0, modes=modes)
+    viewer.show(modes.equilibrium.q, modes.equilibrium.eta)
+    lengths = [fl.body.spec.length for fl in robot.flexible.links]
+    peak = mode_frames(viewer.scene, modes, k, peak_m=PEAK_FRACTION * max(lengths))
+    folder = tmp_path_factory.mktemp("rotary_browser")
+    png = screenshot(viewer.write_html(folder / "arms.html"), folder / "arms.png", WIDTH,
+                     HEIGHT, budget_ms=2000)
+    image = np.asarray(Image.open(png).convert("RGB")).astype(float)
+    return viewer, peak.q[0], peak.eta[0], modes.equilibrium, image
+
+
+def test_rotary_arms_bend_in_the_browser_and_the_rods_follow(rotary_shot):
+    """The arms' blue lies on their bent centrelines, off the unbent ones; the rods' orange
+    on theirs (their roots carried by the bent arms' yokes)."""
+    viewer, q, eta, rest, img = rotary_shot
+    lines = centreline_pixels(viewer, q, eta)
+    arms = {n: uv for n, uv in lines.items() if n.startswith("arm")}
+    rods = {n: uv for n, uv in lines.items() if n.startswith("rod")}
+    assert len(arms) == 3 and len(rods) == 6
+    blue, orange = arm_mask(img), rod_mask(img)
+    assert blue.sum() > 300 and orange.sum() > 300, (blue.sum(), orange.sum())
+    near = distance_to(np.argwhere(blue), arms) <= 2 * NEAR_PX  # the arms are thicker
+    assert near.mean() > 0.9, f"{near.mean():.1%} of arm pixels near the bent arms"
+    assert min(rods_found(orange, rods).values()) > 0.6
+    unbent = {n: uv for n, uv in centreline_pixels(viewer, rest.q, rest.eta).items()
+              if n.startswith("arm")}
+    sway = [np.max(np.linalg.norm(arms[n] - unbent[n], axis=1)) for n in arms]
+    assert max(sway) > 5.0  # the drawn bending is visible: pixels, not sub-pixel
+    off = distance_to(np.argwhere(blue), unbent) > 2 * NEAR_PX
+    assert off.mean() > 0.2, f"{off.mean():.1%} of arm pixels off the unbent arms"
