@@ -189,8 +189,11 @@ def rotary_shot(tmp_path_factory):
 
 
 def test_rotary_arms_bend_in_the_browser_and_the_rods_follow(rotary_shot):
-    """The arms' blue lies on their bent centrelines, off the unbent ones; the rods' orange
-    on theirs (their roots carried by the bent arms' yokes)."""
+    """The arms bend on the page where the model says, and the rods follow.
+
+    The arms' blue lies on their bent centrelines, off the unbent ones; the rods' orange
+    on theirs (their roots carried by the bent arms' yokes).
+    """
     viewer, q, eta, rest, img = rotary_shot
     lines = centreline_pixels(viewer, q, eta)
     arms = {n: uv for n, uv in lines.items() if n.startswith("arm")}
