@@ -12,8 +12,11 @@
   0.1 % of its amplitude. What is left between them is the mechanism's
   nonlinearity (mostly the quadratic coupling of the residual x motion into z):
   it halves when the move, and so its residual amplitude, halves (measured:
-  rigid arms 5.2e-4 at scale 0.05 and 2.5e-4 at 0.025; flexible arms 9.6e-4 at
-  scale 0.01 and 4.8e-4 at 0.005).
+  rigid arms 5.2e-4 at scale 0.05 and 2.5e-4 at 0.025 of a 0.1 s cycle; flexible
+  arms 9.6e-4 at scale 0.01 and 4.8e-4 at 0.005 of a 0.04 s cycle). The standard
+  0.5 s cycle, full size: rigid arms 5.4e-4 (tested here), flexible arms 5.9e-4
+  with loops closed to 2.6e-14 m (compiled; not run here: 0.5 s of simulated time
+  takes ~14 s on a loaded machine).
 """
 
 from __future__ import annotations
@@ -37,11 +40,11 @@ from pinflex.rotary.kinematics import RotaryDeltaKinematics
 from pinflex.rotary.robot import RotaryDelta
 
 LOOPS_M = 1e-9
-"""The issue's loop closure over the cycle [m] (measured 4.5e-13 rigid, 7.8e-16 flexible)."""
+"""The issue's loop closure over the cycle [m] (measured 6.6e-12 rigid, 7.8e-16 flexible)."""
 
 FREE_RESPONSE_REL = 1e-3
 """Free response after the move: nonlinear vs linear, of the response's largest amplitude
-(the 0.1 % target; measured 5.2e-4 with rigid arms, 4.8e-4 with flexible arms)."""
+(the 0.1 % target; measured 5.4e-4 with rigid arms, 4.8e-4 with flexible arms)."""
 
 FLEXIBLE = RotaryDeltaParameters().with_values(**{"arm.flexible": True})
 
@@ -160,9 +163,13 @@ def _cycle(robot, cycle_time: float, scale: float, free: float, **options):
 
 
 def test_rigid_arms_pick_and_place_compiled(rotary, tmp_path_factory, monkeypatch) -> None:
-    """Rigid arms, compiled RK4: loops closed, it moves and settles, free response linear."""
+    """Rigid arms, compiled RK4, the standard 0.5 s cycle.
+
+    The loops stay closed, it moves and settles, the free response after it is the linear
+    model's (measured: loops 6.6e-12 m, 5.4e-4).
+    """
     monkeypatch.setenv("PINFLEX_CACHE", str(tmp_path_factory.mktemp("rk4_cache")))
-    cs, traj, op, res = _cycle(rotary, 0.1, 0.05, 0.03, jit=True)
+    cs, traj, op, res = _cycle(rotary, 0.5, 1.0, 0.03, jit=True)  # the standard cycle
     moving = res.t <= traj.duration
     assert np.max(res.loop_residual[moving]) <= LOOPS_M
     reference = traj.sample(res.t)[0]
