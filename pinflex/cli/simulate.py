@@ -8,8 +8,6 @@ import sys
 import tomllib
 from pathlib import Path
 
-import numpy as np
-
 from pinflex.cli.common import (
     add_config,
     add_json,
@@ -22,8 +20,7 @@ from pinflex.cli.common import (
 )
 from pinflex.cli.progress import add_progress_option, progress_bar
 from pinflex.exceptions import ConfigError
-from pinflex.fileio import read_text_file
-from pinflex.servo.loops import LOOPS
+from pinflex.servo.names import LOOPS
 
 BAUMGARTE_RATE = 500.0
 """Default closure stabilisation rate [1/s]: keeps the loops closed to 1e-10 m at rtol 1e-6."""
@@ -89,6 +86,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 def _read(spec: str) -> tuple[str, dict]:
     """A trajectory's name and arguments: a name, or a TOML file with ``name`` and arguments."""
+    from pinflex.fileio import read_text_file
+
     path = Path(spec)
     if path.suffix != ".toml":
         return spec, {}
@@ -117,6 +116,8 @@ def _trajectory(spec: str, rob):
 
 def run(args: argparse.Namespace) -> int:
     """Run ``pinflex simulate``."""
+    import numpy as np
+
     from pinflex.coupled.simulate import (
         SATURATION_FRACTION,
         ForcePulse,
