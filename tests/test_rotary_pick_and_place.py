@@ -237,3 +237,13 @@ def test_a_robot_file_of_another_kind_is_checked_through_its_robot() -> None:
     assert np.array_equal(move.sample(0.0)[0], RotaryDeltaParameters().home_pose)
     with pytest.raises(UnreachablePoseError, match="leaves the workspace"):
         trajectory_by_name("point_to_point", RotaryDeltaParameters(), target=(0.8, 0, -0.55))
+
+
+def test_shape_reads_a_named_trajectory_through_the_same_path() -> None:
+    """``pinflex shape --trajectory NAME`` builds its move as ``simulate`` does (it exited 1)."""
+    import argparse
+
+    from pinflex.cli.shape import _move
+
+    move = _move(DeltaParameters(), argparse.Namespace(trajectory="point_to_point"))
+    assert np.array_equal(move.sample(0.2)[0], [0.02, 0.0, 0.02])
