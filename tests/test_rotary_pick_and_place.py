@@ -17,6 +17,10 @@
   0.5 s cycle, full size: rigid arms 5.4e-4 (tested here), flexible arms 5.9e-4
   with loops closed to 2.6e-14 m (compiled; not run here: 0.5 s of simulated time
   takes ~14 s on a loaded machine).
+- Once the servo's creep has died out (0.1 s after the standard cycle), the
+  vibration left is the structure's: its dominant mode on each platform axis,
+  fitted to the simulated motion, has the linear model's frequency to 0.1 %
+  (measured <= 7.7e-7 with rigid arms).
 """
 
 from __future__ import annotations
@@ -26,6 +30,7 @@ import json
 import numpy as np
 import pytest
 import scipy.linalg
+import scipy.optimize
 
 from pinflex.cli import main as cli_main
 from pinflex.coupled.linearization import coupled_linear_model, manifold_basis
@@ -45,6 +50,10 @@ LOOPS_M = 1e-9
 FREE_RESPONSE_REL = 1e-3
 """Free response after the move: nonlinear vs linear, of the response's largest amplitude
 (the 0.1 % target; measured 5.4e-4 with rigid arms, 4.8e-4 with flexible arms)."""
+
+VIBRATION_REL = 1e-3
+"""The structure's free vibration after the cycle: fitted vs linear frequency (the 0.1 %
+target; measured 1.9e-7 in x, 2.7e-7 in y, 7.7e-7 in z with rigid arms)."""
 
 FLEXIBLE = RotaryDeltaParameters().with_values(**{"arm.flexible": True})
 
@@ -152,6 +161,38 @@ def _free_response_error(cs: CoupledSystem, op, res, end: float) -> float:
     return float(np.max(np.abs(simulated - np.array(linear))) / np.max(np.abs(simulated)))
 
 
+def _vibration_frequencies(cs: CoupledSystem, op, res, start: float) -> list[tuple[float, float]]:
+    """Per platform axis: the linear and the fitted frequency [Hz] of the vibration after ``start``.
+
+    The linear model's response from the simulated state at ``start`` is split into its
+    modes; the mode (above 20 Hz) with the largest amplitude on the axis is fitted to the
+    simulated motion, ``2 Re(a exp((-sigma + i omega) t))``, with ``a``, ``sigma`` and
+    ``omega`` free and the other modes' linear response subtracted.
+    """
+    lm = coupled_linear_model(cs, op=op)
+    k0 = int(np.searchsorted(res.t, start - 1e-12))
+    s0 = np.linalg.lstsq(manifold_basis(cs, op).transform, res.x[k0] - op.x, rcond=None)[0]
+    lam, vec = np.linalg.eig(lm.A)
+    weights = np.linalg.solve(vec, s0)
+    t = res.t[k0:] - res.t[k0]
+    out = []
+    for axis in range(3):
+        amplitude = (lm.C[lm.output_index(f"platform_{'xyz'[axis]}")] @ vec) * weights
+        j = int(np.argmax(np.where(lam.imag > 2.0 * np.pi * 20.0, np.abs(amplitude), 0.0)))
+        pair = [j, int(np.argmin(np.abs(lam - np.conj(lam[j]))))]
+        rest = np.real(np.exp(np.outer(t, lam)) @ np.where(np.isin(np.arange(lam.size), pair),
+                                                           0.0, amplitude))
+        simulated = res.y[k0:, axis] - op.pose[axis] - rest
+
+        def mode(tt, ar, ai, sigma, omega):
+            return 2.0 * np.real((ar + 1j * ai) * np.exp((-sigma + 1j * omega) * tt))
+
+        guess = (amplitude[j].real, amplitude[j].imag, -lam[j].real, lam[j].imag)
+        fit = scipy.optimize.curve_fit(mode, t, simulated, p0=guess)[0]
+        out.append((float(lam[j].imag / (2.0 * np.pi)), float(fit[3] / (2.0 * np.pi))))
+    return out
+
+
 def _cycle(robot, cycle_time: float, scale: float, free: float, **options):
     """Simulate a pick-and-place cycle (RK4) and ``free`` seconds after it."""
     cs = CoupledSystem(robot, "position", baumgarte_rate=500.0)
@@ -166,10 +207,11 @@ def test_rigid_arms_pick_and_place_compiled(rotary, tmp_path_factory, monkeypatc
     """Rigid arms, compiled RK4, the standard 0.5 s cycle.
 
     The loops stay closed, it moves and settles, the free response after it is the linear
-    model's (measured: loops 6.6e-12 m, 5.4e-4).
+    model's (measured: loops 6.6e-12 m, 5.4e-4), and so are the frequencies of the
+    structure's vibration once the servo has settled.
     """
     monkeypatch.setenv("PINFLEX_CACHE", str(tmp_path_factory.mktemp("rk4_cache")))
-    cs, traj, op, res = _cycle(rotary, 0.5, 1.0, 0.03, jit=True)  # the standard cycle
+    cs, traj, op, res = _cycle(rotary, 0.5, 1.0, 0.2, jit=True)  # the standard cycle
     moving = res.t <= traj.duration
     assert np.max(res.loop_residual[moving]) <= LOOPS_M
     reference = traj.sample(res.t)[0]
@@ -178,6 +220,11 @@ def test_rigid_arms_pick_and_place_compiled(rotary, tmp_path_factory, monkeypatc
     # decaying at 91 1/s) has fallen to a few percent of the move
     assert np.max(np.abs(res.y[-1, :3] - traj.corners[0])) < 0.05 * traj.width
     assert _free_response_error(cs, op, res, traj.duration) <= FREE_RESPONSE_REL
+    # 0.1 s after the cycle the servo's creep has gone (e^-9): the vibration left is the
+    # structure's (117.5 Hz in x and y, 158.5 Hz in z), at the linear model's frequencies
+    for linear_hz, simulated_hz in _vibration_frequencies(cs, op, res, traj.duration + 0.1):
+        assert linear_hz > 100.0
+        assert abs(simulated_hz / linear_hz - 1.0) <= VIBRATION_REL
 
 
 def test_flexible_arms_pick_and_place() -> None:
