@@ -7,7 +7,15 @@ because it holds this ``conftest.py`` (rootdir-relative, no ``__init__.py``).
 
 from __future__ import annotations
 
-from collections.abc import Callable
+import os
+
+# One BLAS thread per process, set before NumPy loads its BLAS: the suite runs on
+# two cores, where OpenBLAS's own threads fight the tests' worker processes (one
+# 402x402 eigen-solve measured 10 s threaded against 0.15 s on one thread, loaded).
+for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ.setdefault(_var, "1")
+
+from collections.abc import Callable  # noqa: E402
 
 import pytest
 
