@@ -19,7 +19,7 @@ from __future__ import annotations
 from collections.abc import Mapping
 from dataclasses import dataclass, field, fields
 from pathlib import Path
-from typing import Any
+from typing import Any, ClassVar
 
 from pinflex._checks import non_negative, positive
 from pinflex.exceptions import ConfigError
@@ -63,6 +63,33 @@ class UrdfRobotFile:
 
     kind = "urdf"
     """The robot kind."""
+
+    SECTIONS: ClassVar[dict[str, tuple[str, ...]]] = {
+        "drive": DRIVE_KEYS, "control": CONTROL_KEYS}
+    """The tables such a file may hold, with the keys each takes."""
+
+    def to_dict(self) -> dict[str, Any]:
+        """The file as a nested dict of plain values (its ``[robot]`` table and overrides)."""
+        robot: dict[str, Any] = {"urdf": self.urdf.as_posix()}
+        if self.package_dirs:
+            robot["package_dirs"] = [p.as_posix() for p in self.package_dirs]
+        return {"robot": robot, "drive": dict(self.drive), "control": dict(self.control)}
+
+    def with_values(self, **dotted: Any) -> UrdfRobotFile:
+        """A copy with some overrides set, by dotted key (``drive.gear_stiffness``, ...).
+
+        Raises:
+            ConfigError: a key such a file does not take, or a non-physical value.
+        """
+        data = self.to_dict()
+        for key, value in dotted.items():
+            section, _, name = key.partition(".")
+            if section not in self.SECTIONS:
+                raise ConfigError(
+                    f"unknown key '{key}'; a [robot] urdf robot's keys are its [drive] and "
+                    "[control] overrides: " + ", ".join(numeric_keys(self)), key=key)
+            data[section][name] = value
+        return urdf_robot_from_dict(data, self.urdf.parent)
 
     def to_toml(self) -> str:
         """The robot file as TOML text (absolute paths)."""
@@ -182,6 +209,21 @@ def _other_kind_hint(key: str | None, kind: str) -> str:
     return ""
 
 
+def numeric_keys(spec: RobotFile) -> dict[str, type]:
+    """The keys of a robot file that hold one number, with their type (float or int).
+
+    A Delta kind's: every key of its tables whose value is a number (not a flag, a
+    word or a list). A ``[robot] urdf`` file's: every ``[drive]`` and ``[control]``
+    override it may set, whether it sets it or not (all floats).
+    """
+    if isinstance(spec, UrdfRobotFile):
+        return {f"{section}.{name}": float
+                for section, names in spec.SECTIONS.items() for name in names}
+    return {f"{section}.{name}": type(value)
+            for section, table in spec.to_dict().items() for name, value in table.items()
+            if isinstance(value, (float, int)) and not isinstance(value, bool)}
+
+
 def load_robot_file(path: str | Path | None = None) -> RobotFile:
     """Read and validate a robot file of any kind; ``None`` gives the reference linear Delta.
 
@@ -194,5 +236,5 @@ def load_robot_file(path: str | Path | None = None) -> RobotFile:
     return robot_file_from_dict(data, Path(path).parent)
 
 
-__all__ = ["RobotFile", "UrdfRobotFile", "load_robot_file", "robot_file_from_dict",
+__all__ = ["RobotFile", "UrdfRobotFile", "load_robot_file", "numeric_keys", "robot_file_from_dict",
            "urdf_robot_from_dict"]

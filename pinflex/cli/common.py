@@ -14,7 +14,7 @@ from pinflex.exceptions import ConfigError
 from pinflex.fileio import check_output_paths, json_text
 from pinflex.params import DeltaParameters
 from pinflex.params_rotary import DeltaKind, RotaryDeltaParameters
-from pinflex.robot_file import RobotFile, load_robot_file
+from pinflex.robot_file import RobotFile, UrdfRobotFile, load_robot_file
 
 
 def add_config(parser: argparse.ArgumentParser) -> None:
@@ -105,7 +105,13 @@ def delta_kind(args: argparse.Namespace, command: str) -> DeltaKind:
 
 
 def home_pose(params: RobotFile) -> list[float]:
-    """The home pose of a Delta kind [m] (linear: 0 0 0; rotary: 0 0 -L_b)."""
+    """The home pose [m] (linear Delta: 0 0 0; rotary: 0 0 -L_b; a URDF robot: its
+    end effector in the extension's reference configuration).
+    """
+    if isinstance(params, UrdfRobotFile):
+        from pinflex.robots import build_robot
+
+        return [float(v) for v in build_robot(params).home_pose]
     home = getattr(params, "home_pose", None)
     return [0.0, 0.0, 0.0] if home is None else [float(v) for v in home]
 

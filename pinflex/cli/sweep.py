@@ -7,7 +7,7 @@ from collections.abc import Callable
 
 import numpy as np
 
-from pinflex.cli.common import add_config, add_pose, delta_kind, emit, home_pose, parameters
+from pinflex.cli.common import add_config, add_pose, emit, home_pose, parameters
 from pinflex.cli.sweep_options import add_sweep_options, check_sweep_outputs, run_resumable
 from pinflex.exceptions import ConfigError
 from pinflex.sweep.engine import SweepResult
@@ -116,7 +116,7 @@ def _summary(args: argparse.Namespace, res: SweepResult) -> int:
 def run_sweep_command(args: argparse.Namespace) -> int:
     """Run ``pinflex sweep``."""
     check_sweep_outputs(args)
-    params, values = delta_kind(args, "sweep"), _values(args.set)
+    params, values = parameters(args), _values(args.set)
     res = _execute(args, "sweep", lambda **kw: parameter_sweep(params, values, **kw))
     return 130 if res is None else _summary(args, res)
 
@@ -124,7 +124,7 @@ def run_sweep_command(args: argparse.Namespace) -> int:
 def run_montecarlo_command(args: argparse.Namespace) -> int:
     """Run ``pinflex montecarlo``."""
     check_sweep_outputs(args)
-    params, spec = delta_kind(args, "montecarlo"), _spec(args.dist)
+    params, spec = parameters(args), _spec(args.dist)
     res = _execute(args, "montecarlo",
                    lambda **kw: monte_carlo(params, spec, args.draws, args.seed, **kw))
     return 130 if res is None else _summary(args, res)

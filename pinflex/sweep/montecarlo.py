@@ -23,7 +23,7 @@ import numpy as np
 
 from pinflex._checks import whole_number
 from pinflex.exceptions import ConfigError
-from pinflex.params_rotary import DeltaKind
+from pinflex.robot_file import RobotFile
 from pinflex.sweep.engine import RunOptions, SweepResult, Task, check_task_count, run_sweep
 from pinflex.sweep.modes import ModesEvaluator
 from pinflex.sweep.parameter_sweep import check_key, robot_variant
@@ -48,7 +48,7 @@ class Distribution:
         return float(rng.uniform(self.a, self.b))
 
 
-def parse_distributions(params: DeltaKind,
+def parse_distributions(params: RobotFile,
                         spec: Mapping[str, Sequence]) -> list[Distribution]:
     """Check a distribution spec against the robot file's keys.
 
@@ -82,7 +82,7 @@ def parse_distributions(params: DeltaKind,
     return out
 
 
-def draw_parameters(params: DeltaKind, spec: Mapping[str, Sequence], draws: int,
+def draw_parameters(params: RobotFile, spec: Mapping[str, Sequence], draws: int,
                     seed: int) -> list[dict[str, float]]:
     """The drawn values, one dict (key to value) per draw; reproducible with ``seed``.
 
@@ -101,7 +101,7 @@ def draw_parameters(params: DeltaKind, spec: Mapping[str, Sequence], draws: int,
 
 
 def monte_carlo(
-    params: DeltaKind,
+    params: RobotFile,
     spec: Mapping[str, Sequence],
     draws: int,
     seed: int,

@@ -18,7 +18,8 @@ from collections.abc import Mapping, Sequence
 from typing import Any
 
 from pinflex.exceptions import ConfigError
-from pinflex.params_rotary import DeltaKind
+from pinflex.rigid.model import RobotModel
+from pinflex.robot_file import RobotFile, UrdfRobotFile, numeric_keys
 from pinflex.sweep.engine import RunOptions, SweepResult, Task, check_task_count, run_sweep
 from pinflex.sweep.modes import ModesEvaluator
 
@@ -26,27 +27,43 @@ GAIN_SECTION = "control"
 """Robot-file section whose keys change only the coupled (closed-loop) modes."""
 
 
-def check_key(params: DeltaKind, key: str, allow_int: bool = True) -> type:
+def check_key(params: RobotFile, key: str, allow_int: bool = True) -> type:
     """The type (float or int) of a scalar numeric robot-file key.
 
+    A ``[robot] urdf`` robot's keys are its ``[drive]`` and ``[control]`` overrides
+    (:func:`~pinflex.robot_file.numeric_keys`); ``drive.transmission`` only when it
+    has an actuator on a prismatic joint (a revolute drive has none).
+
     Raises:
-        ConfigError: unknown key, or not a scalar number (a string or a list).
+        ConfigError: a key the robot does not have, or not a scalar number (a string or
+            a list).
     """
-    section, _, name = key.partition(".")
-    data = params.to_dict()
-    if section not in data or name not in data[section]:
-        raise ConfigError(f"unknown key '{key}': keys are 'section.name' of the robot file",
-                          key=key)
-    value = data[section][name]
+    keys = numeric_keys(params)
     kinds = (float, int) if allow_int else (float,)
-    if isinstance(value, bool) or not isinstance(value, kinds):
+    if keys.get(key) not in kinds:
+        section, _, name = key.partition(".")
+        data = params.to_dict()
+        if section not in data or name not in data[section]:
+            raise ConfigError(f"unknown key '{key}': the keys of this {params.kind} robot that "
+                              f"can be varied are {', '.join(keys)}", key=key)
         what = "real numbers" if not allow_int else "numbers"
-        raise ConfigError(f"key '{key}' = {value!r}: only keys holding {what} can be varied",
-                          key=key)
-    return type(value)
+        raise ConfigError(f"key '{key}' = {data[section][name]!r}: only keys holding {what} "
+                          "can be varied", key=key)
+    if isinstance(params, UrdfRobotFile) and key == "drive.transmission":
+        _check_transmission(params)
+    return keys[key]
 
 
-def robot_variant(params: DeltaKind, values: Mapping[str, Any], what: str) -> str:
+def _check_transmission(params: UrdfRobotFile) -> None:
+    """Refuse ``drive.transmission`` on a URDF robot whose actuators are all revolute."""
+    model = RobotModel.from_file(params.urdf, params.package_dirs)
+    if all(a.kind != "prismatic" for a in model.actuated):
+        raise ConfigError(
+            f"key 'drive.transmission': the robot of {params.urdf} has no actuator on a "
+            "prismatic joint (a revolute drive has no transmission)", key="drive.transmission")
+
+
+def robot_variant(params: RobotFile, values: Mapping[str, Any], what: str) -> str:
     """The robot file (TOML) of ``params`` with ``values`` set; ``what`` names it in errors."""
     try:
         return params.with_values(**values).to_toml()
@@ -55,7 +72,7 @@ def robot_variant(params: DeltaKind, values: Mapping[str, Any], what: str) -> st
 
 
 def parameter_sweep(
-    params: DeltaKind,
+    params: RobotFile,
     values: Mapping[str, Sequence[float]],
     pose: Sequence[float] = (0.0, 0.0, 0.0),
     evaluator: ModesEvaluator | None = None,
