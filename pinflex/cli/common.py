@@ -105,8 +105,9 @@ def delta_kind(args: argparse.Namespace, command: str) -> DeltaKind:
 
 
 def home_pose(params: RobotFile) -> list[float]:
-    """The home pose [m] (linear Delta: 0 0 0; rotary: 0 0 -L_b; a URDF robot: its
-    end effector in the extension's reference configuration).
+    """The home pose [m]: linear Delta 0 0 0, rotary 0 0 -L_b, a URDF robot's reference one.
+
+    (A URDF robot's is its end effector in the extension's reference configuration.)
     """
     if isinstance(params, UrdfRobotFile):
         from pinflex.robots import build_robot
