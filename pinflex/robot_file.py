@@ -24,6 +24,7 @@ from typing import Any, ClassVar
 from pinflex._checks import non_negative, positive
 from pinflex.exceptions import ConfigError
 from pinflex.params import (
+    PLAUSIBLE_RANGES,
     Control,
     DeltaParameters,
     Drive,
@@ -33,6 +34,7 @@ from pinflex.params import (
     robot_table,
 )
 from pinflex.params_rotary import (
+    ROTARY_RANGES,
     ROTARY_SECTIONS,
     RotaryDeltaParameters,
     rotary_parameters_from_dict,
@@ -224,6 +226,15 @@ def numeric_keys(spec: RobotFile) -> dict[str, type]:
             if isinstance(value, (float, int)) and not isinstance(value, bool)}
 
 
+def plausible_range(spec: RobotFile, key: str) -> tuple[float, float, str] | None:
+    """The plausible range ``(low, high, unit)`` of a numeric key of ``spec``'s kind, if any.
+
+    (A ``[robot] urdf`` file's overrides take the linear Delta's ranges of their keys.)
+    """
+    ranges = ROTARY_RANGES if isinstance(spec, RotaryDeltaParameters) else PLAUSIBLE_RANGES
+    return ranges.get(key)
+
+
 def load_robot_file(path: str | Path | None = None) -> RobotFile:
     """Read and validate a robot file of any kind; ``None`` gives the reference linear Delta.
 
@@ -236,5 +247,6 @@ def load_robot_file(path: str | Path | None = None) -> RobotFile:
     return robot_file_from_dict(data, Path(path).parent)
 
 
-__all__ = ["RobotFile", "UrdfRobotFile", "load_robot_file", "numeric_keys", "robot_file_from_dict",
+__all__ = ["RobotFile", "UrdfRobotFile", "load_robot_file", "numeric_keys", "plausible_range",
+           "robot_file_from_dict",
            "urdf_robot_from_dict"]

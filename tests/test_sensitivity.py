@@ -18,7 +18,21 @@ from pinflex.calibration.fit import (
 from pinflex.delta.robot import Delta
 from pinflex.exceptions import ConfigError
 from pinflex.params import DeltaParameters
-from pinflex.calibration.sensitivity import DRIVE_KEYS, EXACT_KEYS, ExactSensitivity
+from pinflex.calibration.sensitivity import ExactSensitivity
+
+DRIVE_KEYS = ("drive.gear_stiffness", "drive.gear_ratio", "drive.transmission",
+              "drive.rotor_inertia")
+"""The gearbox/rotor keys: they enter only the gearbox/rotor entries of the matrices."""
+
+UNSEEN_KEYS = ("drive.winding_inductance", "drive.winding_resistance", "drive.supply_voltage",
+               "drive.torque_constant", "drive.friction", "drive.max_current",
+               "drive.max_motor_speed", "rod.damping_ratio", "control.kpp", "control.kpv",
+               "control.tiv")
+"""Keys outside the undamped mechanical subsystem."""
+
+EXACT_KEYS = DRIVE_KEYS + ("rod.youngs_modulus", TUBE_AT_FIXED_MASS, "platform.mass",
+                           "slider.mass") + UNSEEN_KEYS
+"""The linear Delta's keys with exact sensitivities (found on its robot model)."""
 
 BASE = with_parameters(DeltaParameters(), {TUBE_AT_FIXED_MASS: 5.15e-3})
 """A tube rod (off the solid-rod bound, so that differences in D are central)."""
@@ -179,10 +193,14 @@ def test_exact_and_matrix_difference_paths_agree():
 
 def test_methods_and_errors():
     """Which keys are exact; partials of another key are a ConfigError naming it."""
-    methods = sensitivity_methods([*EXACT_KEYS, "geometry.rod_spacing", "rod.mass"])
+    from pinflex.calibration.keys import float_keys
+
+    keys = [*float_keys(BASE), TUBE_AT_FIXED_MASS]
+    methods = sensitivity_methods(BASE, keys)
     assert {k for k, m in methods.items() if m == "exact"} == set(EXACT_KEYS)
     assert methods["geometry.rod_spacing"] == "central differences"
-    assert set(sensitivity_methods(EXACT_KEYS, exact=False).values()) == {"central differences"}
+    assert set(sensitivity_methods(BASE, EXACT_KEYS, exact=False).values()) == {
+        "central differences"}
     with pytest.raises(ConfigError, match="geometry.rod_spacing"):
         _exact(BASE, HOME).partials("geometry.rod_spacing")
 
@@ -191,7 +209,6 @@ def test_keys_outside_the_mechanical_subsystem_do_not_move_its_modes():
     """UNSEEN_KEYS: a 20 % change leaves the mechanical matrices (hence every mode) unchanged,
     and their exact sensitivities are zero."""
     from pinflex.calibration.fit import platform_z_modes
-    from pinflex.calibration.sensitivity import UNSEEN_KEYS
 
     f0 = platform_z_modes(BASE, OFF_CENTRE).frequencies_hz
     for key in UNSEEN_KEYS:

@@ -3,7 +3,7 @@ r"""Calibration: identify robot-file parameters from measured platform-z natural
 **Targets.** The paper measured its frequencies on the platform-z frequency
 response (20-sim, Figure 21) and by modal analysis (ADAMS). The model
 frequencies matched here are therefore the *platform-z resonances*: the
-mechanical modes (:meth:`pinflex.delta.robot.Delta.modes`, servo loops open, rotors
+mechanical modes (:meth:`pinflex.flexible.robot.ParallelRobot.modes`, servo loops open, rotors
 free, undamped) whose residue in the driving-point FRF from a platform force
 in z to the platform's z displacement,
 ``H_zz(w) = sum_k phi_zk^2 / (w_k^2 - w^2)`` with mass-normalised shapes
@@ -25,14 +25,18 @@ joint-compliance key in the robot file.
 **Sensitivities** ``d f / d p`` [Hz per unit of p] come from
 ``d f = d(w^2) / (8 pi^2 f)`` and, per key (:attr:`CalibrationResult.sensitivity_methods`):
 
-- ``"exact"`` for :data:`pinflex.calibration.sensitivity.EXACT_KEYS` (the four gearbox/rotor
-  keys ``drive.gear_stiffness``, ``drive.gear_ratio``, ``drive.transmission``,
-  ``drive.rotor_inertia``; ``rod.youngs_modulus``; :data:`TUBE_AT_FIXED_MASS`;
-  ``platform.mass``, ``slider.mass``): the total derivative of the constrained
-  eigenvalue at the moving equilibrium,
+- ``"exact"`` for the keys whose effect on the robot model has an exact partial
+  (:func:`pinflex.calibration.keys.key_effect`: found by comparing the model rebuilt
+  with the key changed, on any robot kind; e.g. the gearbox/rotor keys
+  ``drive.gear_stiffness``, ``drive.gear_ratio``, ``drive.transmission``,
+  ``drive.rotor_inertia`` of every actuator; flexible links' Young's modulus
+  ``rod.youngs_modulus``; :data:`TUBE_AT_FIXED_MASS`; rigid masses and inertias such
+  as ``platform.mass``, ``slider.mass``, ``hub.inertia``, ``elbow.mass``): the total
+  derivative of the constrained eigenvalue at the moving equilibrium,
   ``d w^2/dp = phi^T (K' - w^2 M') phi - 2 mu^T J' phi``, with analytic partials,
   the equilibrium shift by the implicit function theorem and CasADi directional
-  derivatives (:class:`pinflex.calibration.sensitivity.ExactSensitivity`). Nothing is differenced.
+  derivatives (:class:`pinflex.calibration.sensitivity.ExactSensitivity`). Nothing is
+  differenced.
 - ``"central differences"`` for every other key (a logged fallback): the
   eigenvalue formula ``d w^2/dp = psi^T (dK_r/dp - w^2 dM_r/dp) psi`` of the
   reduced pencil ``(N^T K N, N^T M N)`` with ``M_r``-normalised ``psi``, the
@@ -57,7 +61,7 @@ from __future__ import annotations
 
 import logging
 import math
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -65,10 +69,18 @@ import scipy.linalg
 import scipy.optimize
 
 from pinflex.calibration import sensitivity as _exact
-from pinflex.delta.robot import Delta
+from pinflex.calibration.keys import (
+    TUBE_AT_FIXED_MASS,
+    KeyEffect,
+    check_key,
+    key_effect,
+    parameter_value,
+    with_parameters,
+)
 from pinflex.exceptions import ConfigError
 from pinflex.flexible.modal import Equilibrium
-from pinflex.params import PLAUSIBLE_RANGES, DeltaParameters
+from pinflex.flexible.robot import Robot, robot_of
+from pinflex.robot_file import RobotFile, plausible_range
 
 log = logging.getLogger(__name__)
 
@@ -96,9 +108,6 @@ BOUND_TOLERANCE = 1e-6
 SENSITIVITY_FLOOR = 1e-6
 """Singular values of S (d ln f / d ln p) below this count as zero however large the others:
 a parameter that moves no frequency by a millionth of its own relative change is not seen."""
-
-TUBE_AT_FIXED_MASS = _exact.TUBE_AT_FIXED_MASS
-"""The derived free parameter: outer diameter [m] of a tube rod of unchanged mass."""
 
 DEFAULT_BOUND_FACTOR = 2.0
 """Default bounds of a free parameter: [x0 / factor, x0 * factor]."""
@@ -173,7 +182,7 @@ class CalibrationResult:
     rank: int
     condition: float
     identifiable: bool
-    params: DeltaParameters
+    params: RobotFile
     evaluations: int
     message: str
     derived: dict[str, float] = field(default_factory=dict)
@@ -225,54 +234,8 @@ class CalibrationResult:
 
 
 # ------------------------------------------------------------ parameters
-def _float_keys(params: DeltaParameters) -> list[str]:
-    return [f"{s}.{k}" for s, sec in params.to_dict().items() for k, v in sec.items()
-            if isinstance(v, float)]
-
-
-def parameter_value(params: DeltaParameters, key: str) -> float:
-    """Current value of a free parameter (the rod's outer diameter for TUBE_AT_FIXED_MASS)."""
-    if key == TUBE_AT_FIXED_MASS:
-        return float(params.rod_outer_diameter)
-    _check_key(params, key)
-    section, _, name = key.partition(".")
-    return float(params.to_dict()[section][name])
-
-
-def _check_key(params: DeltaParameters, key: str) -> None:
-    if key == TUBE_AT_FIXED_MASS:
-        return
-    keys = _float_keys(params)
-    if key not in keys:
-        raise ConfigError(
-            f"free parameter '{key}': must be a robot-file key with a float value or "
-            f"'{TUBE_AT_FIXED_MASS}' (tube at fixed mass); the keys are {', '.join(keys)}",
-            key=key)
-
-
-def with_parameters(params: DeltaParameters, values: Mapping[str, float]) -> DeltaParameters:
-    """A copy of ``params`` with free parameters set (see :data:`TUBE_AT_FIXED_MASS`)."""
-    plain = {k: float(v) for k, v in values.items() if k != TUBE_AT_FIXED_MASS}
-    for key in plain:
-        _check_key(params, key)
-    out = params.with_values(**plain) if plain else params
-    if TUBE_AT_FIXED_MASS in values:
-        outer = float(values[TUBE_AT_FIXED_MASS])
-        area = out.rod.mass / (out.rod.density * out.geometry.rod_length)
-        inner_sq = outer**2 - 4.0 * area / math.pi
-        if not inner_sq >= -1e-12 * outer**2:
-            solid = math.sqrt(4.0 * area / math.pi)
-            raise ConfigError(
-                f"{TUBE_AT_FIXED_MASS} = {outer!r}: a tube of mass {out.rod.mass!r} kg needs an "
-                f"outer diameter >= the solid rod's {solid:.6g} m", key=TUBE_AT_FIXED_MASS)
-        out = out.with_values(**{"rod.section": "tube", "rod.outer_diameter": outer,
-                                 "rod.inner_diameter": math.sqrt(max(inner_sq, 0.0)),
-                                 "rod.mass": out.rod.mass})
-    return out
-
-
-def _bounds(params: DeltaParameters, free: FreeParameter) -> tuple[float, float]:
-    x0 = parameter_value(params, free.key)
+def _bounds(params: RobotFile, free: FreeParameter, robot: Robot) -> tuple[float, float]:
+    x0 = parameter_value(params, free.key, robot)
     if free.key == TUBE_AT_FIXED_MASS:
         solid = math.sqrt(4.0 * params.rod.mass / (params.rod.density * params.geometry.rod_length)
                           / math.pi)
@@ -290,7 +253,7 @@ def _bounds(params: DeltaParameters, free: FreeParameter) -> tuple[float, float]
     if not lo <= x0 <= hi:
         raise ConfigError(f"{free.key} = {x0!r}: the initial value must lie within its bounds "
                           f"[{lo!r}, {hi!r}]", key=free.key)
-    plausible = PLAUSIBLE_RANGES.get(free.key)
+    plausible = plausible_range(params, free.key)
     if plausible is not None and not (plausible[0] <= lo and hi <= plausible[1]
                                       and (lo > 0.0 or plausible[0] == 0.0)):
         raise ConfigError(f"bounds of {free.key}: [{lo!r}, {hi!r}] leave its plausible range "
@@ -306,16 +269,21 @@ class _Pencil:
     mass: np.ndarray
     stiffness: np.ndarray
     jacobian: np.ndarray
-    platform_z: int
-    delta: Delta
+    platform_z: np.ndarray
+    robot: Robot
     equilibrium: Equilibrium
 
 
-def _pencil(params: DeltaParameters, pose: np.ndarray) -> _Pencil:
-    delta = Delta(params)
-    eq = delta.equilibrium(pose)
-    mass, stiff, _, jac = delta.mechanical_modes.matrices(eq)
-    return _Pencil(mass, stiff, jac, int(delta.platform_v[2]), delta, eq)
+def _pencil(params: RobotFile, pose: np.ndarray | None) -> _Pencil:
+    robot = robot_of(params)
+    eq = robot.equilibrium(robot.home_pose if pose is None else pose)
+    modes = robot.mechanical_modes
+    mass, stiff, _, jac = modes.matrices(eq)
+    terms = eq.terms if eq.terms is not None else modes.static(eq.q, eq.eta,
+                                                               eq.constraint_forces)
+    z_row = np.zeros(mass.shape[0])  # the end effector's z displacement per coordinate
+    z_row[: modes.mech.nx] = terms.position_jacobian[2]
+    return _Pencil(mass, stiff, jac, z_row, robot, eq)
 
 
 def _reduced(p: _Pencil, basis0: np.ndarray | None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -342,43 +310,64 @@ def _select(freq: np.ndarray, phi_z: np.ndarray, count: int) -> PlatformModes:
     return PlatformModes(freq[idx], res[keep], share[keep], idx)
 
 
-def platform_z_modes(params: DeltaParameters, pose: Sequence[float] = (0.0, 0.0, 0.0),
+def platform_z_modes(params: RobotFile, pose: Sequence[float] | None = None,
                      count: int = 2) -> PlatformModes:
-    """The ``count`` lowest platform-z resonances of the mechanical subsystem (module docstring)."""
-    pencil = _pencil(params, np.asarray(pose, float))
+    """The ``count`` lowest platform-z resonances of the mechanical subsystem (module docstring).
+
+    Args:
+        params: the robot file (any kind).
+        pose: end-effector position [m] (default: the robot's home pose).
+        count: how many.
+    """
+    pencil = _pencil(params, _pose(pose))
     m_r, k_r, basis = _reduced(pencil, None)
     lam, vec = scipy.linalg.eigh(k_r, m_r)
     freq = np.sqrt(np.clip(lam, 0.0, None)) / (2.0 * np.pi)
-    return _select(freq, (basis @ vec)[pencil.platform_z], count)
+    return _select(freq, pencil.platform_z @ (basis @ vec), count)
 
 
 # ------------------------------------------------------------ evaluation
-def sensitivity_methods(keys: Sequence[str], exact: bool = True) -> dict[str, str]:
+def key_effects(params: RobotFile, keys: Sequence[str],
+                robot: Robot | None = None) -> dict[str, KeyEffect]:
+    """What each key moves in the robot of ``params`` (see :func:`.keys.key_effect`)."""
+    robot = robot_of(params) if robot is None else robot
+    return {k: key_effect(params, k, robot) for k in keys}
+
+
+def sensitivity_methods(params: RobotFile, keys: Sequence[str], exact: bool = True,
+                        robot: Robot | None = None) -> dict[str, str]:
     """How the sensitivity of each key is computed: :data:`EXACT` or :data:`CENTRAL_DIFFERENCES`.
 
     Args:
+        params: the robot file (any kind).
         keys: free-parameter keys.
         exact: use the exact sensitivities where available (``False``: differences for all).
+        robot: the robot of ``params``, when built.
     """
-    return {k: EXACT if exact and _exact.is_exact(k) else CENTRAL_DIFFERENCES for k in keys}
+    effects = key_effects(params, keys, robot) if exact else {}
+    return {k: EXACT if exact and effects[k].exact else CENTRAL_DIFFERENCES for k in keys}
 
 
 class _Evaluator:
     """Frequencies and their sensitivities (module docstring), cached per parameter vector."""
 
-    def __init__(self, params: DeltaParameters, keys: Sequence[str], lower: np.ndarray,
-                 upper: np.ndarray, pose: np.ndarray, count: int, exact: bool = True) -> None:
+    def __init__(self, params: RobotFile, keys: Sequence[str], lower: np.ndarray,
+                 upper: np.ndarray, pose: np.ndarray | None, count: int, exact: bool = True,
+                 robot: Robot | None = None) -> None:
         self.params, self.keys, self.pose, self.count = params, list(keys), pose, count
         self.lower, self.upper = lower, upper
         self.evaluations = 0
         self._cache: dict[bytes, tuple[np.ndarray, np.ndarray]] = {}
-        self.methods = sensitivity_methods(self.keys, exact)
+        self.effects = key_effects(params, self.keys, robot) if exact else {}
+        self.methods = {k: EXACT if exact and self.effects[k].exact else CENTRAL_DIFFERENCES
+                        for k in self.keys}
         self._exact = [j for j, k in enumerate(self.keys) if self.methods[k] == EXACT]
         for key, method in self.methods.items():
             if method != EXACT:
+                reason = self.effects[key].reason if key in self.effects else "asked for"
                 log.info("sensitivity of %s: central differences of the matrices of rebuilt "
-                         "models (relative step %g); exact ones exist for %s", key,
-                         RELATIVE_STEP, ", ".join(_exact.EXACT_KEYS))
+                         "models (relative step %g): no exact one (%s)", key, RELATIVE_STEP,
+                         reason)
 
     def _model(self, values: np.ndarray) -> _Pencil:
         self.evaluations += 1
@@ -395,13 +384,13 @@ class _Evaluator:
         m0, k0, basis0 = _reduced(p0, None)
         lam, vec = scipy.linalg.eigh(k0, m0)
         freq = np.sqrt(np.clip(lam, 0.0, None)) / (2.0 * np.pi)
-        sel = _select(freq, (basis0 @ vec)[p0.platform_z], self.count)
+        sel = _select(freq, p0.platform_z @ (basis0 @ vec), self.count)
         self._check_simple(lam, sel.mode_indices)
         psi = vec[:, sel.mode_indices]
         lam_sel = lam[sel.mode_indices]
         dfdp = np.zeros((self.count, len(self.keys)))
         if self._exact:
-            exact = _exact.ExactSensitivity(p0.delta, p0.equilibrium)
+            exact = _exact.ExactSensitivity(p0.robot, p0.equilibrium, self.effects)
             dlam = exact.eigenvalue_derivatives(
                 basis0 @ psi, lam_sel, [self.keys[j] for j in self._exact])
             dfdp[:, self._exact] = dlam / (8.0 * np.pi**2 * sel.frequencies_hz[:, None])
@@ -422,7 +411,7 @@ class _Evaluator:
         m_r, k_r, basis = _reduced(pencil, None)
         lam, vec = scipy.linalg.eigh(k_r, m_r)
         freq = np.sqrt(np.clip(lam, 0.0, None)) / (2.0 * np.pi)
-        return _select(freq, (basis @ vec)[pencil.platform_z], self.count).frequencies_hz
+        return _select(freq, pencil.platform_z @ (basis @ vec), self.count).frequencies_hz
 
     def _matrix_derivatives(self, values, j, basis0, m0, k0):
         h = RELATIVE_STEP * max(abs(values[j]), 1e-12)
@@ -449,43 +438,56 @@ class _Evaluator:
 
 
 # --------------------------------------------------------------- solving
-def sensitivities(params: DeltaParameters, keys: Sequence[str],
-                  pose: Sequence[float] = (0.0, 0.0, 0.0), count: int = 2,
+def _pose(pose: Sequence[float] | None) -> np.ndarray | None:
+    if pose is None:
+        return None
+    point = np.asarray(pose, float).ravel()
+    if point.shape != (3,) or not np.all(np.isfinite(point)):
+        raise ConfigError(f"pose = {list(np.ravel(pose))}: need 3 finite coordinates [m]",
+                          key="pose")
+    return point
+
+
+def sensitivities(params: RobotFile, keys: Sequence[str],
+                  pose: Sequence[float] | None = None, count: int = 2,
                   exact: bool = True) -> tuple[np.ndarray, np.ndarray]:
     """Platform-z resonances [Hz] and their derivatives d f_i / d p_j [Hz per unit] at ``params``.
 
     ``exact=False`` uses the central differences of the matrices for every key
-    (:func:`sensitivity_methods` tells which method each key gets).
+    (:func:`sensitivity_methods` tells which method each key gets). ``pose``: the
+    end-effector position [m] (default: the robot's home pose).
     """
     for key in keys:
-        _check_key(params, key)
-    x0 = np.array([parameter_value(params, k) for k in keys])
+        check_key(params, key)
+    robot = robot_of(params)
+    x0 = np.array([parameter_value(params, k, robot) for k in keys])
     ev = _Evaluator(params, keys, np.full(len(keys), -np.inf), np.full(len(keys), np.inf),
-                    np.asarray(pose, float), count, exact)
+                    _pose(pose), count, exact, robot)
     return ev(x0)
 
 
 def calibrate(
-    params: DeltaParameters,
+    params: RobotFile,
     target_hz: Sequence[float],
     free: Sequence[FreeParameter | str],
-    pose: Sequence[float] = (0.0, 0.0, 0.0),
+    pose: Sequence[float] | None = None,
     progress: Callable[[int, float], None] | None = None,
     max_evaluations: int = 40,
 ) -> CalibrationResult:
     """Identify ``free`` so that the platform-z resonances equal ``target_hz`` (ascending).
 
     Args:
-        params: the initial robot (its values are the starting point).
+        params: the initial robot file, of any kind (its values are the starting point).
         target_hz: measured frequencies [Hz], matched in ascending order to the lowest
             platform-z resonances (module docstring).
         free: the free parameters (keys or :class:`FreeParameter` with bounds).
-        pose: platform position of the measurement [m].
+        pose: end-effector position of the measurement [m] (default: the home pose).
         progress: called as ``progress(evaluation, max |relative residual|)``.
         max_evaluations: most residual evaluations of the solver.
 
-    The Jacobian is exact for :data:`pinflex.calibration.sensitivity.EXACT_KEYS` and central
-    differences of the matrices otherwise (``result.sensitivity_methods``).
+    The Jacobian is exact for the keys with an exact partial on the robot
+    (:func:`~pinflex.calibration.keys.key_effect`) and central differences of the matrices
+    otherwise (``result.sensitivity_methods``).
     """
     targets = np.sort(np.asarray(target_hz, dtype=float).ravel())
     if targets.size == 0 or not np.all(np.isfinite(targets)) or np.any(targets <= 0):
@@ -498,11 +500,12 @@ def calibrate(
     if len(set(keys)) != len(keys):
         raise ConfigError(f"free parameters {list(keys)}: each may be named once", key="free")
     for key in keys:
-        _check_key(params, key)
-    bounds = np.array([_bounds(params, f) for f in frees])
-    x0 = np.array([parameter_value(params, k) for k in keys])
-    pose_arr = np.asarray(pose, float)
-    ev = _Evaluator(params, keys, bounds[:, 0], bounds[:, 1], pose_arr, targets.size)
+        check_key(params, key)
+    robot = robot_of(params)
+    bounds = np.array([_bounds(params, f, robot) for f in frees])
+    x0 = np.array([parameter_value(params, k, robot) for k in keys])
+    ev = _Evaluator(params, keys, bounds[:, 0], bounds[:, 1], _pose(pose), targets.size,
+                    robot=robot)
     scale = np.where(np.abs(x0) > 0, np.abs(x0), 1.0)
     f_init = ev(x0)[0]
 
@@ -550,6 +553,7 @@ __all__ = [
     "calibrate",
     "parameter_value",
     "platform_z_modes",
+    "key_effects",
     "sensitivities",
     "sensitivity_methods",
     "with_parameters",

@@ -1,10 +1,11 @@
-r"""Exact parameter sensitivities of a Delta's mechanical modes at a moving equilibrium.
+r"""Exact parameter sensitivities of a robot's mechanical modes at a moving equilibrium.
 
-The mechanical subsystem (:mod:`pinflex.flexible.modal`) has full coordinates
+The robot is any :class:`~pinflex.flexible.robot.Robot` (a Delta kind, a URDF
+robot). The mechanical subsystem (:mod:`pinflex.flexible.modal`) has full coordinates
 ``z = (v, eta, theta_m)`` (n), mass ``M``, stiffness ``K`` (the Hessian of
 ``V - lambda^T phi`` in the chart ``q = q0 (+) dq`` plus the gearbox springs) and
 closure Jacobian ``J`` (zero rotor columns), all at the static equilibrium
-``(x0, lambda0, f0)`` that holds the platform at a pose. A mode satisfies
+``(x0, lambda0, f0)`` that holds the end effector at a pose. A mode satisfies
 ``K phi - w^2 M phi = J^T mu``, ``J phi = 0``, ``phi^T M phi = 1``; differentiating
 these (the constrained basis ``N(p)`` moves with ``J``) gives exactly
 
@@ -25,85 +26,62 @@ shift from the implicit function theorem on the Newton system of
     [J   0     0] [lambda'] = - [dphi/dp],     g = grad V - J^T lambda - S f,
     [P   0     0] [f'     ]     [dpos/dp]
 
-(pose held, ``P`` the platform-position Jacobian); and the directional
+(pose held, ``P`` the end-effector position Jacobian); and the directional
 derivatives ``D_x``, ``D_lambda`` are CasADi forward derivatives of the exact
 SX expressions of :class:`~pinflex.flexible.potential.StaticFunctions` (``H``, ``J``) and
 :class:`~pinflex.flexible.symbolic_model.SymbolicMechanism` (``M``). Nothing is
 differenced. The chart derivative equals the derivative in ``q0`` because every
-joint of the Delta has one degree of freedom (``q0 (+) dq = q0 + dq``).
+joint has one degree of freedom (``q0 (+) dq = q0 + dq``; checked).
 
-Parameters with exact partials (:data:`EXACT_KEYS`, robot-file keys):
+Which partial a key has is what it moves in the robot model
+(:func:`pinflex.calibration.keys.key_effect`), not its name:
 
-- ``drive.gear_stiffness`` k_g [N m/rad], ``drive.gear_ratio`` n [-],
-  ``drive.transmission`` l [m], ``drive.rotor_inertia`` J_m [kg m^2]: they enter
-  only the gearbox/rotor entries ``K_ss += k_g/l^2``, ``K_sr = K_rs -= k_g n/l``,
-  ``K_rr += k_g n^2``, ``M_rr = J_m`` of every actuator (the robot file's value is
-  each actuator's parameter); the equilibrium does not depend on them.
-- ``rod.youngs_modulus`` E [Pa]: the modal stiffness (bending ``prop. to E I``, axial
-  ``E A / L``) of every rod; ``dg/dp = (dK_el/dp) eta0``.
-- :data:`TUBE_AT_FIXED_MASS` (``rod.outer_diameter`` D [m] of a tube of unchanged
-  mass, hence fixed A): ``I = (A/16)(2 D^2 - 4 A/pi)``, ``dI/dD = A D / 4``, the
-  bending stiffness and the section inertia ``J_sec = rho L diag(2 I, I, I)``
-  (entering ``M`` as ``J_w^T J_sec J_w`` with the rod frame's angular Jacobian).
-  The URDF rod inertia also changes with D, but the flexible mechanism removes
+- ``drive`` (a gearbox/rotor parameter k_g [N m/rad], n [-], l [m] or J_m
+  [kg m^2] of some actuators): the entries ``K_ss += k_g/l^2``,
+  ``K_sr = K_rs -= k_g n/l``, ``K_rr += k_g n^2``, ``M_rr = J_m`` of those
+  actuators (``l = 1`` for a revolute drive); the equilibrium does not depend
+  on them.
+- ``modulus`` (flexible links' E [Pa]): their modal stiffness (bending
+  ``prop. to E I``, axial ``E A / L``) scaled by ``dE/dp / E``;
+  ``dg/dp = (dK_el/dp) eta0``.
+- ``section`` (:data:`~pinflex.calibration.keys.TUBE_AT_FIXED_MASS`, the outer
+  diameter D [m] of a round tube of unchanged mass, hence fixed A):
+  ``I = (A/16)(2 D^2 - 4 A/pi)``, ``dI/dD = A D / 4``, the bending stiffness and
+  the section inertia ``J_sec = rho L diag(2 I, I, I)`` (entering ``M`` as
+  ``J_w^T J_sec J_w`` with the link frame's angular Jacobian). The link
+  inertia of the URDF also changes with D, but the flexible mechanism removes
   it together with the beam's own (the remainder is zero): no net effect.
-- ``platform.mass``, ``slider.mass`` [kg]: the spatial inertias of those bodies
-  are linear in the mass (a thin-disc platform and the slider boxes scale as a
-  whole; an explicit platform inertia does not), so ``dM/dp``, ``dg/dp``
-  (gravity) and ``dK/dp`` (gravity Hessian) are Pinocchio's CRBA, generalized
-  gravity and its derivatives on a model holding only the derivative inertias.
-
-- :data:`UNSEEN_KEYS` (winding, supply, torque constant, friction, rod damping,
+- ``mass`` (rigid link inertias, affine in the key, on joints no flexible link
+  carries): ``dM/dp``, ``dg/dp`` (gravity) and ``dK/dp`` (gravity Hessian) are
+  Pinocchio's CRBA, generalized gravity and its derivatives on a model holding
+  only the derivative inertias ``dI/dp``.
+- ``unseen`` (winding, supply, torque constant, friction, limits, damping,
   controller gains): not part of the undamped mechanical subsystem; zero.
 
-No exact key moves the closures or the platform position at fixed coordinates
-(``dJ/dp = dphi/dp = dpos/dp = 0``). Units: derivatives are per unit of the
-parameter (SI); eigenvalues ``w^2`` in rad^2/s^2.
+No exact key moves the closures or the end-effector position at fixed
+coordinates (``dJ/dp = dphi/dp = dpos/dp = 0``). Units: derivatives are per unit
+of the parameter (SI); eigenvalues ``w^2`` in rad^2/s^2.
 """
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 
 import casadi as ca
 import numpy as np
 import pinocchio as pin
 
-from pinflex.delta.robot import Delta
+from pinflex.calibration import keys as _keys
+from pinflex.calibration.keys import KeyEffect, key_effect, spatial_inertia
 from pinflex.exceptions import ConfigError
 from pinflex.flexible.modal import Equilibrium
 from pinflex.flexible.potential import StaticTerms
+from pinflex.flexible.robot import Robot
 from pinflex.flexible.symbolic_model import SymbolicMechanism
 
-TUBE_AT_FIXED_MASS = "rod.outer_diameter"
+TUBE_AT_FIXED_MASS = _keys.TUBE_AT_FIXED_MASS
 """Outer diameter [m] of a tube rod of unchanged mass (= calibration.TUBE_AT_FIXED_MASS)."""
-
-DRIVE_KEYS = ("drive.gear_stiffness", "drive.gear_ratio", "drive.transmission",
-              "drive.rotor_inertia")
-"""Drive keys entering only the gearbox/rotor entries of the mechanical matrices."""
-
-ROD_KEYS = ("rod.youngs_modulus", TUBE_AT_FIXED_MASS)
-"""Rod keys changing only the elastic stiffness (and, for D, the section inertia)."""
-
-MASS_KEYS = ("platform.mass", "slider.mass")
-"""Body masses: mass matrix and gravity linear in them."""
-
-UNSEEN_KEYS = ("drive.winding_inductance", "drive.winding_resistance", "drive.supply_voltage",
-               "drive.torque_constant", "drive.friction", "rod.damping_ratio", "control.kpp",
-               "control.kpv", "control.tiv")
-"""Keys outside the undamped mechanical subsystem (electrics, damping, controller): M, K and J
-do not depend on them, so their sensitivities are exactly zero."""
-
-EXACT_KEYS = DRIVE_KEYS + ROD_KEYS + MASS_KEYS + UNSEEN_KEYS
-"""Keys with exact (analytic + CasADi) sensitivities; all others need differences."""
-
-_BODIES = {"platform.mass": ("platform",), "slider.mass": ("slider_1", "slider_2", "slider_3")}
-
-
-def is_exact(key: str) -> bool:
-    """Whether ``key`` has exact sensitivities (:data:`EXACT_KEYS`)."""
-    return key in EXACT_KEYS
 
 
 @dataclass(frozen=True)
@@ -158,14 +136,16 @@ class TotalDerivatives:
 
 
 class ExactSensitivity:
-    """Exact eigenvalue sensitivities of a Delta's mechanical modes at one held pose.
+    """Exact eigenvalue sensitivities of a robot's mechanical modes at one held pose.
 
     Builds two CasADi forward-derivative Functions (~0.15 s): of the static terms
     (H, J in ``(q0, eta0, lambda)``) and of the mass matrix ``M(q, eta)``.
 
     Args:
-        delta: the robot.
-        equilibrium: its equilibrium at the pose (``delta.equilibrium(pose)``).
+        robot: the robot (built from a robot file: ``robot.params``).
+        equilibrium: its equilibrium at the pose (``robot.equilibrium(pose)``).
+        effects: what each key moves (:func:`~pinflex.calibration.keys.key_effect`);
+            a key not given is probed on ``robot.params`` when first needed.
 
     Attributes:
         mass, stiffness, jacobian: M, K (n, n) and J (nc, n) at the equilibrium.
@@ -173,12 +153,13 @@ class ExactSensitivity:
         nv, nx, n: sizes of v, (v, eta) and (v, eta, theta_m).
 
     Raises:
-        ConfigError: a joint with more than one degree of freedom (not the Delta).
+        ConfigError: a joint with more than one degree of freedom.
     """
 
-    def __init__(self, delta: Delta, equilibrium: Equilibrium) -> None:
-        self.delta, self.equilibrium = delta, equilibrium
-        modes = delta.mechanical_modes
+    def __init__(self, robot: Robot, equilibrium: Equilibrium,
+                 effects: Mapping[str, KeyEffect] | None = None) -> None:
+        self.robot, self.equilibrium = robot, equilibrium
+        modes = robot.mechanical_modes
         mech = self.mech = modes.mech
         if mech.model.nq != mech.model.nv:
             raise ConfigError("exact sensitivities need 1-dof joints (nq = nv)", key="joints")
@@ -195,34 +176,48 @@ class ExactSensitivity:
         self.nv, self.nx, self.n_act = mech.nv, mech.nx, modes.n_act
         self.n = self.nx + self.n_act
         self.selection = modes.selection
+        self._effects: dict[str, KeyEffect] = dict(effects or {})
         self._cache: dict[str, TotalDerivatives] = {}
+
+    def effect(self, key: str) -> KeyEffect:
+        """What ``key`` moves in the robot (probed once on ``robot.params``)."""
+        if key not in self._effects:
+            params = getattr(self.robot, "params", None)
+            if params is None:
+                raise ConfigError(f"'{key}': the robot was not built from a robot file, so its "
+                                  "keys cannot be probed", key=key)
+            self._effects[key] = key_effect(params, key, self.robot)
+        return self._effects[key]
 
     # --------------------------------------------------------------- partials
     def partials(self, key: str) -> Partials:
-        """dM/dp, dK/dp and dg/dp at fixed coordinates (module docstring)."""
+        """dM/dp, dK/dp and dg/dp at fixed coordinates (module docstring).
+
+        Raises:
+            ConfigError: the key has no exact partial on this robot (naming why).
+        """
         mass = np.zeros((self.n, self.n))
         stiff = np.zeros((self.n, self.n))
         force = np.zeros(self.nx)
-        if key in DRIVE_KEYS:
-            self._drive_partials(key.partition(".")[2], mass, stiff)
-        elif key in ROD_KEYS:
-            self._rod_partials(key, mass, stiff, force)
-        elif key in MASS_KEYS:
-            self._body_mass_partials(key, mass, stiff, force)
-        elif key not in UNSEEN_KEYS:
-            raise ConfigError(f"'{key}' has no exact sensitivities; the keys with them are "
-                              f"{', '.join(EXACT_KEYS)}", key=key)
+        effect = self.effect(key)
+        if effect.kind == _keys.DRIVE:
+            self._drive_partials(key.partition(".")[2], effect.actuators, mass, stiff)
+        elif effect.kind in (_keys.MODULUS, _keys.SECTION):
+            self._link_partials(effect, stiff, force, mass)
+        elif effect.kind == _keys.MASS:
+            self._body_mass_partials(effect, mass, stiff, force)
+        elif effect.kind != _keys.UNSEEN:
+            raise ConfigError(f"'{key}' has no exact sensitivities on this robot: "
+                              f"{effect.reason}", key=key)
         return Partials(key, mass, stiff, force)
 
-    def _drive_partials(self, name: str, mass: np.ndarray, stiff: np.ndarray) -> None:
-        value = float(getattr(self.delta.params.drive, name))
-        for i, act in enumerate(self.delta.mechanical_modes.actuators):
-            p = act.drive
-            if p[name] != value:  # the chain rule below assumes the file value is used as is
-                raise ConfigError(f"actuator '{act.actuator.name}' has {name} = {p[name]!r}, "
-                                  f"not the robot file's drive.{name} = {value!r}", key=name)
+    def _drive_partials(self, name: str, actuators: Sequence[int], mass: np.ndarray,
+                        stiff: np.ndarray) -> None:
+        acts = self.robot.mechanical_modes.actuators
+        for i in actuators:
+            p = acts[i].drive
             k_g, ratio, ell = p["gear_stiffness"], p["gear_ratio"], p["transmission"]
-            s, r = act.idx_v, self.nx + i
+            s, r = acts[i].idx_v, self.nx + i
             if name == "rotor_inertia":
                 mass[r, r] += 1.0
                 continue
@@ -236,23 +231,26 @@ class ExactSensitivity:
             stiff[r, s] += d_sr
             stiff[r, r] += d_rr
 
-    def _rod_partials(self, key: str, mass: np.ndarray, stiff: np.ndarray,
-                      force: np.ndarray) -> None:
+    def _link_partials(self, effect: KeyEffect, stiff: np.ndarray, force: np.ndarray,
+                       mass: np.ndarray) -> None:
         mech, nv, eta0 = self.mech, self.nv, self.equilibrium.eta
         model = mech.model
         data = model.createData()
-        tube = key == TUBE_AT_FIXED_MASS
-        diameter = self.delta.params.rod_outer_diameter
+        tube = effect.kind == _keys.SECTION
         if tube:
             pin.computeJointJacobians(model, data, self.equilibrium.q)
             pin.updateFramePlacements(model, data)
         for fl in mech.links:
+            if fl.name not in effect.moduli and fl.name not in effect.links:
+                continue
             spec = fl.body.spec
             sec, n = spec.section, spec.modes_per_plane
             if tube:
                 if not (np.isclose(sec.iy, sec.iz, rtol=1e-12, atol=0.0)
                         and np.isclose(sec.polar, 2.0 * sec.iy, rtol=1e-12, atol=0.0)):
-                    raise ConfigError(f"'{key}' needs a round rod section", key=key)
+                    raise ConfigError(f"'{effect.key}' needs a round section of flexible link "
+                                      f"'{fl.name}'", key=effect.key)
+                diameter = np.sqrt(8.0 * sec.iy / sec.area + 2.0 * sec.area / np.pi)
                 d_second = sec.area * diameter / 4.0  # dI/dD at fixed A [m^3]
                 d_ln_ei, d_ln_ea = d_second / sec.iy, 0.0
                 d_jsec = spec.density * spec.length * np.diag(
@@ -260,7 +258,7 @@ class ExactSensitivity:
                 jw = pin.getFrameJacobian(model, data, fl.frame, pin.ReferenceFrame.LOCAL)[3:]
                 mass[:nv, :nv] += jw.T @ d_jsec @ jw
             else:
-                d_ln_ei = d_ln_ea = 1.0 / spec.youngs_modulus
+                d_ln_ei = d_ln_ea = effect.moduli[fl.name] / spec.youngs_modulus
             k = np.diag(fl.body.stiffness_matrix)
             scale = np.full(fl.body.nf, d_ln_ei)
             if spec.axial_mode:
@@ -270,18 +268,13 @@ class ExactSensitivity:
             stiff[sl, sl] += np.diag(dk)
             force[sl] += dk * eta0[fl.eta]
 
-    def _body_mass_partials(self, key: str, mass: np.ndarray, stiff: np.ndarray,
+    def _body_mass_partials(self, effect: KeyEffect, mass: np.ndarray, stiff: np.ndarray,
                             force: np.ndarray) -> None:
         model = pin.Model(self.mech.model)
         for jid in range(model.njoints):
             model.inertias[jid] = pin.Inertia.Zero()
-        scales_whole = key == "slider.mass" or all(
-            v == 0.0 for v in self.delta.params.platform.inertia)
-        for link in _BODIES[key]:
-            jid = int(model.frames[model.getFrameId(link, pin.FrameType.BODY)].parentJoint)
-            body = self.mech.model.inertias[jid]
-            rot = body.inertia / body.mass if scales_whole else np.zeros((3, 3))
-            model.inertias[jid] = model.inertias[jid] + pin.Inertia(1.0, body.lever, rot)
+        for jid, d_inertia in effect.inertias.items():
+            model.inertias[jid] = spatial_inertia(d_inertia)
         data = model.createData()
         q, nv = self.equilibrium.q, self.nv
         m_vv = pin.crba(model, data, q)
@@ -295,7 +288,7 @@ class ExactSensitivity:
         """(x', lambda', f') from the implicit function theorem (module docstring)."""
         t, nx = self.terms, self.nx
         nc = t.jacobian.shape[0]
-        kkt = self.delta.mechanical_modes.static_kkt(t, held=True)
+        kkt = self.robot.mechanical_modes.static_kkt(t, held=True)
         rhs = -np.concatenate([partials.force, np.zeros(nc + 3)])
         square = kkt.shape[0] == kkt.shape[1]
         if square and (nc == 0 or np.linalg.matrix_rank(t.jacobian) == nc):
@@ -348,7 +341,7 @@ class ExactSensitivity:
             shapes: full-space shapes (n, k) with ``J phi = 0`` (renormalised here to
                 ``phi^T M phi = 1``).
             eigenvalues: their w^2 (k) [rad^2/s^2].
-            keys: parameters, each in :data:`EXACT_KEYS`.
+            keys: parameters, each with an exact partial on this robot.
         """
         phi = np.asarray(shapes, float).reshape(self.n, -1)
         lam = np.asarray(eigenvalues, float).ravel()
@@ -365,15 +358,9 @@ class ExactSensitivity:
 
 
 __all__ = [
-    "DRIVE_KEYS",
-    "EXACT_KEYS",
-    "MASS_KEYS",
-    "ROD_KEYS",
-    "UNSEEN_KEYS",
     "TUBE_AT_FIXED_MASS",
     "EquilibriumShift",
     "ExactSensitivity",
     "Partials",
     "TotalDerivatives",
-    "is_exact",
 ]

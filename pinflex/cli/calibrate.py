@@ -6,7 +6,7 @@ import argparse
 import math
 import sys
 
-from pinflex.cli.common import add_config, add_json, check_outputs, emit, linear_delta
+from pinflex.cli.common import add_config, add_json, add_pose, check_outputs, emit, parameters
 from pinflex.cli.progress import add_progress_option, progress_bar
 from pinflex.exceptions import CalibrationError, ConfigError
 from pinflex.fileio import atomic_write_text
@@ -36,9 +36,10 @@ def register(subparsers: argparse._SubParsersAction) -> None:
             "Least squares (bounded trust region, exact eigenvalue sensitivities) on the "
             "relative differences between the model's lowest platform-z resonances (modes "
             "with a platform-z FRF residue share >= 1e-4, ascending) and the targets. "
-            "Free parameters are robot-file keys with float values (e.g. drive.transmission, "
-            "geometry.rod_spacing) or rod.outer_diameter, meaning a tube rod of unchanged mass "
-            "(inner diameter follows). Bounds: KEY=LOWER:UPPER, default [x0/2, 2 x0] "
+            "The robot may be of any kind (a [robot] urdf file's keys are its [drive] and "
+            "[control] overrides). Free parameters are robot-file keys with float values (e.g. "
+            "drive.transmission, geometry.rod_spacing) or rod.outer_diameter, meaning a tube "
+            "rod of unchanged mass (inner diameter follows). Bounds: KEY=LOWER:UPPER, default [x0/2, 2 x0] "
             "(rod.outer_diameter: [solid diameter, 2 x0]). Writes the calibrated robot file "
             "and reports the residual and the identifiability (rank and condition of the "
             "normalised sensitivity matrix)."
@@ -49,8 +50,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                    help="measured natural frequencies [Hz]")
     p.add_argument("--free", nargs="+", required=True, metavar="KEY[=LO:HI]",
                    help="free parameters, with optional bounds")
-    p.add_argument("--pose", nargs=3, type=float, default=[0.0, 0.0, 0.0],
-                   metavar=("X", "Y", "Z"), help="platform position of the measurement [m]")
+    add_pose(p, required=False, home=True)
     p.add_argument("--out", required=True, metavar="FILE", help="calibrated robot file (TOML)")
     p.add_argument("--max-residual", type=float, default=MAX_RELATIVE_RESIDUAL, metavar="R",
                    help="largest relative residual that meets a target (default "
@@ -63,7 +63,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 def run(args: argparse.Namespace) -> int:
     """Run ``pinflex calibrate``."""
     check_outputs(args, {"--out": args.out})
-    params = linear_delta(args, "calibrate")
+    params = parameters(args)
     from pinflex.calibration.fit import calibrate
 
     bar = progress_bar(args, "evaluations", prefix="pinflex calibrate")
