@@ -146,8 +146,8 @@ def test_cli_on_the_rotary_delta(files, capsys) -> None:
     (("ik", "--pose", "0", "0", "-1.2"), "chain 1 cannot reach"),
     (("frf", "--input", "position_ref_1", "--output", "slider_1", "--freqs", "1"),
      "unknown output 'slider_1'"),
-    (("calibrate", "--target-hz", "150", "--free", "rod.mass", "--out", "c.toml"),
-     "works on the linear Delta only"),
+    (("calibrate", "--target-hz", "150", "--free", "slider.mass", "--out", "c.toml"),
+     "free parameter 'slider.mass': must be a key of this rotary_delta robot file"),
 ])
 def test_cli_bad_input_on_the_rotary_delta(files, capsys, argv, match) -> None:
     status, out, err = _cli(capsys, argv[0], "--config", str(files[0]), *argv[1:])
@@ -172,6 +172,32 @@ def test_cli_map_and_sweep_on_the_rotary_delta(files, capsys, tmp_path) -> None:
     assert f1["min"] < f1["max"]  # a heavier yoke lowers the first mode
 
 
+def test_cli_sweep_and_montecarlo_on_a_urdf_robot(files, capsys, tmp_path) -> None:
+    """A [robot] urdf robot varies its [drive]/[control] overrides: the same frequencies as
+    the rotary kind it was written from, for the same values and the same seeded draws."""
+    import pyarrow.parquet as pq
+
+    runs = {
+        "sweep": ("--set", "drive.gear_stiffness", "2e4", "4e4"),
+        "montecarlo": ("--dist", "drive.rotor_inertia", "uniform", "1e-4", "2e-4",
+                       "--draws", "2", "--seed", "3"),
+    }
+    for command, argv in runs.items():
+        tables = []
+        for n, config in enumerate(files):
+            out = tmp_path / f"{command}{n}.parquet"
+            status, _, err = _cli(capsys, command, "--config", str(config), *argv, "--modes",
+                                  "3", "--out", str(out), "--workers", "1", "--no-progress",
+                                  "--json")
+            assert status == 0, err
+            tables.append(pq.read_table(out).to_pandas())
+        kind, generic = tables
+        assert len(generic) == 2 and generic["reachable"].all()
+        f = [f"f{i}" for i in (1, 2, 3)]
+        np.testing.assert_allclose(generic[f].to_numpy(), kind[f].to_numpy(), rtol=1e-9)
+        assert not np.allclose(generic[f].to_numpy()[0], generic[f].to_numpy()[1])
+
+
 def test_cli_bad_input_on_a_urdf_robot(files, capsys) -> None:
     status, _, err = _cli(capsys, "frf", "--config", str(files[1]), "--no-mechanics", "--input",
                           "position_ref_1", "--output", "actuator_1", "--freqs", "1")
@@ -183,7 +209,7 @@ def test_cli_bad_input_on_a_urdf_robot(files, capsys) -> None:
     assert status == 2 and "no default workspace box" in err
     status, _, err = _cli(capsys, "sweep", "--config", str(files[1]), "--set", "rod.mass", "1",
                           "--out", "s.parquet")
-    assert status == 2 and "varies robot-file keys" in err
+    assert status == 2 and "unknown key 'rod.mass': the keys of this urdf robot" in err
 
 
 def test_rk4_free_vibration_matches_the_linear_model() -> None:
