@@ -18,11 +18,12 @@ from collections.abc import Callable, Mapping
 from dataclasses import asdict, dataclass, field, fields
 from functools import cached_property
 from pathlib import Path
-from typing import Any, ClassVar
+from typing import Any, ClassVar, TypeVar
 
 import numpy as np
 
 from pinflex._checks import fail, non_negative, positive
+from pinflex._tables import entry, ranges_of
 from pinflex.exceptions import ConfigError
 from pinflex.fileio import read_text_file
 
@@ -37,67 +38,99 @@ TUBE_MASS_TOLERANCE = 0.01
 class Geometry:
     """Geometry of the linear Delta [m, deg]."""
 
-    base_radius: float = 0.233
-    platform_radius: float = 0.073
-    rod_length: float = 0.213
-    rod_spacing: float = 0.050
-    rail_angles_deg: tuple[float, float, float] = (90.0, 210.0, 330.0)
+    base_radius: float = entry(0.233, "m", "R: radius of the circle of the rail axes",
+                               (1e-3, 10.0, "m"))
+    platform_radius: float = entry(0.073, "m", "r: radius of the circle of the platform's rod "
+                                   "joints", (1e-3, 10.0, "m"))
+    rod_length: float = entry(0.213, "m", "L: length of every rod between its joint centres",
+                              (1e-3, 20.0, "m"))
+    rod_spacing: float = entry(0.050, "m", "d: distance between the two rods of a parallelogram",
+                               (1e-4, 10.0, "m"))
+    rail_angles_deg: tuple[float, float, float] = entry(
+        (90.0, 210.0, 330.0), "deg", "angle of each rail about z, from x")
 
 
 @dataclass(frozen=True)
 class Slider:
     """A slider on its rail [kg]."""
 
-    mass: float = 0.397
+    mass: float = entry(0.397, "kg", "mass of one slider", (1e-4, 1e3, "kg"))
 
 
 @dataclass(frozen=True)
 class Platform:
     """The moving platform [kg, kg m^2]; zero inertia means a thin disc of radius r."""
 
-    mass: float = 0.195
-    inertia: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    mass: float = entry(0.195, "kg", "mass of the platform", (1e-4, 1e3, "kg"))
+    inertia: tuple[float, float, float] = entry(
+        (0.0, 0.0, 0.0), "kg m^2", "principal moments [Ixx, Iyy, Izz] about its centre; all "
+        "zero = thin disc of radius r", (1e-9, 1e3, "kg m^2"))
 
 
 @dataclass(frozen=True)
 class Rod:
     """One rod of a parallelogram (all six are equal)."""
 
-    mass: float = 0.032
-    youngs_modulus: float = 2.0e11
-    density: float = 7850.0
-    section: str = "solid_circle"
-    outer_diameter: float = 0.0
-    inner_diameter: float = 0.0
-    axial: str = "rigid"
-    modes_per_plane: int = 2
-    damping_ratio: float = 0.005
+    mass: float = entry(0.032, "kg", "mass of one rod", (1e-5, 1e3, "kg"))
+    youngs_modulus: float = entry(2.0e11, "Pa", "Young's modulus E of the rod material",
+                                  (1e5, 1e18, "Pa"))
+    density: float = entry(7850.0, "kg/m^3", "density rho of the rod material",
+                           (10.0, 1e5, "kg/m^3"))
+    section: str = entry("solid_circle", "-", '"solid_circle" (diameter from mass, density, '
+                         'length) or "tube"')
+    outer_diameter: float = entry(0.0, "m", "outer diameter of a tube (tube only)",
+                                  (1e-5, 1.0, "m"))
+    inner_diameter: float = entry(0.0, "m", "inner diameter of a tube (tube only; mass follows "
+                                  "from rho A L)", (0.0, 1.0, "m"))
+    axial: str = entry("rigid", "-", '"rigid" or "elastic" (axial stretch of the rods)')
+    modes_per_plane: int = entry(2, "-", "assumed bending modes per plane per rod; 0 = rigid "
+                                 "rods", (0, 10, "modes"))
+    damping_ratio: float = entry(0.005, "-", "modal damping ratio of the rod bending modes")
 
 
 @dataclass(frozen=True)
-class Drive:
+class DriveCore:
+    """Servo drive of one actuator: motor and gearbox (the keys every Delta kind's drive has)."""
+
+    winding_inductance: float = entry(1.58e-3, "H", "armature winding inductance",
+                                      (1e-8, 10.0, "H"))
+    winding_resistance: float = entry(0.32, "ohm", "armature winding resistance",
+                                      (1e-5, 1e4, "ohm"))
+    supply_voltage: float = entry(200.0, "V", "largest armature voltage the amplifier gives",
+                                  (0.1, 1e5, "V"))
+    rotor_inertia: float = entry(3.12e-4, "kg m^2", "motor rotor inertia",
+                                 (1e-10, 10.0, "kg m^2"))
+    torque_constant: float = entry(0.34, "N m/A", "motor torque constant (= back-EMF constant "
+                                   "[V s/rad])", (1e-10, 1e3, "N m/A"))
+    friction: float = entry(0.003, "N m s/rad", "viscous friction at the motor",
+                            (0.0, 1e3, "N m s/rad"))
+    gear_ratio: float = entry(0.025, "-", "gearbox output speed / motor speed",
+                              (1e-5, 10.0, "(output/input)"))
+    gear_stiffness: float = entry(6187.94, "N m/rad", "torsional stiffness at the gearbox output",
+                                  (1e-2, 1e10, "N m/rad"))
+
+
+@dataclass(frozen=True)
+class Drive(DriveCore):
     """Servo drive of one slider: motor, gearbox, transmission (all three equal)."""
 
-    winding_inductance: float = 1.58e-3
-    winding_resistance: float = 0.32
-    supply_voltage: float = 200.0
-    rotor_inertia: float = 3.12e-4
-    torque_constant: float = 0.34
-    friction: float = 0.003
-    gear_ratio: float = 0.025
-    gear_stiffness: float = 6187.94
-    transmission: float = 0.030
-    max_current: float = 30.0
-    max_motor_speed: float = 628.3
+    transmission: float = entry(0.030, "m/rad", "slider travel per radian of gearbox output",
+                                (1e-6, 1.0, "m/rad"))
+    max_current: float = entry(30.0, "A", "armature current limit (checked by tune --check-move)")
+    max_motor_speed: float = entry(628.3, "rad/s", "motor speed limit (checked by tune "
+                                   "--check-move)")
 
 
 @dataclass(frozen=True)
 class Control:
     """Cascade controller gains of each chain."""
 
-    kpp: float = 10000.0
-    kpv: float = 2.0
-    tiv: float = 0.02
+    kpp: float = entry(10000.0, "(rad/s)/m", "position gain: motor speed demand per metre of "
+                       "slider error", (0.0, 1e10, "(rad/s)/m"))
+    kpv: float = entry(2.0, "V/(rad/s)", "velocity gain: volts per motor rad/s of speed error",
+                       (0.0, 1e8, "V s/rad"))
+    tiv: float = entry(0.02, "s", "integration time constant of the velocity PI",
+                       (1e-8, 1e4, "s"))
 
 
 _SECTIONS: dict[str, type] = {
@@ -121,6 +154,8 @@ class DeltaCommon:
     geometry: Any
     platform: Platform
     rod: Rod
+    drive: DriveCore
+    control: Control
     kind: ClassVar[str]
     """The robot kind (``[robot] kind``)."""
     SECTIONS: ClassVar[dict[str, type]]
@@ -458,20 +493,34 @@ def parameters_from_dict(data: Mapping[str, Any]) -> DeltaParameters:
         ConfigError: unknown section or key, wrong type, non-physical value, or
             another robot kind.
     """
+    return kind_from_dict(DeltaParameters, data)
+
+
+K = TypeVar("K", bound=DeltaCommon)
+
+
+def kind_from_dict(cls: type[K], data: Mapping[str, Any]) -> K:
+    """Validated parameters of the Delta kind ``cls`` from a parsed robot file of that kind.
+
+    Raises:
+        ConfigError: unknown section or key, wrong type, non-physical value, or a file
+            of another kind (``robot.kind``).
+    """
     if not isinstance(data, Mapping):
         raise ConfigError(f"a robot file is a table of sections, got {type(data).__name__}")
     robot = robot_table(data)
-    if robot.get("kind", "linear_delta") != "linear_delta" or "urdf" in robot:
+    kind = "a URDF robot" if "urdf" in robot else robot.get("kind", "linear_delta")
+    if kind != cls.kind:
         raise ConfigError(
-            f"this robot file describes {robot.get('kind', 'a URDF robot')}, not a linear Delta; "
-            "read it with pinflex.robot_file.load_robot_file", key="robot.kind",
+            f"this robot file describes {kind}, not a {cls.kind} robot; read it with "
+            "pinflex.robot_file.load_robot_file", key="robot.kind",
         )  # fmt: skip
     data = {k: v for k, v in data.items() if k != "robot"}
     geometry = data.get("geometry", {})
-    length = geometry.get("rod_length", Geometry.rod_length) if isinstance(geometry, Mapping) else (
-        Geometry.rod_length
-    )
-    params = DeltaParameters(**parse_sections(data, _SECTIONS, length))
+    length = cls.SECTIONS["geometry"]().rod_length  # the kind's default
+    if isinstance(geometry, Mapping):
+        length = geometry.get("rod_length", length)
+    params = cls(**parse_sections(data, cls.SECTIONS, length))
     check_tube_mass(params.rod, params.rod_area, params.geometry.rod_length, data.get("rod", {}))
     return params
 
@@ -520,33 +569,7 @@ def load_parameters(path: str | Path | None = None) -> DeltaParameters:
 
 
 # ---------------------------------------------------------------- validation
-PLAUSIBLE_RANGES: dict[str, tuple[float, float, str]] = {
-    "geometry.base_radius": (1e-3, 10.0, "m"),
-    "geometry.platform_radius": (1e-3, 10.0, "m"),
-    "geometry.rod_length": (1e-3, 20.0, "m"),
-    "geometry.rod_spacing": (1e-4, 10.0, "m"),
-    "slider.mass": (1e-4, 1e3, "kg"),
-    "platform.mass": (1e-4, 1e3, "kg"),
-    "platform.inertia": (1e-9, 1e3, "kg m^2"),
-    "rod.mass": (1e-5, 1e3, "kg"),
-    "rod.youngs_modulus": (1e5, 1e18, "Pa"),
-    "rod.density": (10.0, 1e5, "kg/m^3"),
-    "rod.outer_diameter": (1e-5, 1.0, "m"),
-    "rod.inner_diameter": (0.0, 1.0, "m"),
-    "rod.modes_per_plane": (0, 10, "modes"),
-    "drive.winding_inductance": (1e-8, 10.0, "H"),
-    "drive.winding_resistance": (1e-5, 1e4, "ohm"),
-    "drive.supply_voltage": (0.1, 1e5, "V"),
-    "drive.rotor_inertia": (1e-10, 10.0, "kg m^2"),
-    "drive.torque_constant": (1e-10, 1e3, "N m/A"),
-    "drive.friction": (0.0, 1e3, "N m s/rad"),
-    "drive.gear_ratio": (1e-5, 10.0, "(output/input)"),
-    "drive.gear_stiffness": (1e-2, 1e10, "N m/rad"),
-    "drive.transmission": (1e-6, 1.0, "m/rad"),
-    "control.kpp": (0.0, 1e10, "(rad/s)/m"),
-    "control.kpv": (0.0, 1e8, "V s/rad"),
-    "control.tiv": (1e-8, 1e4, "s"),
-}
+PLAUSIBLE_RANGES: dict[str, tuple[float, float, str]] = ranges_of(_SECTIONS)
 """Physically plausible range ``(low, high, unit)`` of every numeric robot-file key.
 
 Wide enough for a tabletop to a large industrial robot (and for the stiff-rod and
@@ -651,36 +674,43 @@ def check_rod_slenderness(p: DeltaCommon) -> None:
 
 def _check_signs(p: DeltaParameters) -> None:
     g = p.geometry
-    for key in ("base_radius", "platform_radius", "rod_length", "rod_spacing"):
-        positive(f"geometry.{key}", getattr(g, key))
-    if not g.base_radius > g.platform_radius:
-        fail(
-            "geometry.base_radius",
-            g.base_radius,
-            f"must exceed geometry.platform_radius = {g.platform_radius!r}",
-        )
+    check_chains(p, "rails")
     if not g.rod_length > g.base_radius - g.platform_radius:
         fail(
             "geometry.rod_length",
             g.rod_length,
             f"must be longer than R - r = {g.base_radius - g.platform_radius:.6g} m",
         )
+    positive("slider.mass", p.slider.mass)
+    validate_shared_tables(p)
+
+
+def check_chains(p: DeltaCommon, chains: str) -> None:
+    """The rules of the three chains every Delta kind shares (``chains``: "rails", "motors").
+
+    Every length of ``[geometry]`` positive, R > r, the rod spacing d narrower than the
+    platform (d < 2 r), and the chains' azimuths distinct and around the platform.
+    """
+    g = p.geometry
+    for f in fields(g):
+        if f.type in (float, "float"):
+            positive(f"geometry.{f.name}", getattr(g, f.name))
+    if not g.base_radius > g.platform_radius:
+        fail("geometry.base_radius", g.base_radius,
+              f"must exceed geometry.platform_radius = {g.platform_radius!r}")
     if not g.rod_spacing < 2.0 * g.platform_radius:
-        fail(
-            "geometry.rod_spacing",
-            g.rod_spacing,
-            f"must be narrower than the platform, 2 r = {2.0 * g.platform_radius:.6g} m",
-        )
-    angles = np.mod(np.asarray(g.rail_angles_deg), 360.0)
+        fail("geometry.rod_spacing", g.rod_spacing,
+              f"must be narrower than the platform, 2 r = {2.0 * g.platform_radius:.6g} m")
+    angles = np.mod(np.asarray(p.azimuths_deg), 360.0)
     gaps = np.diff(np.sort(np.append(angles, angles.min() + 360.0)))
     if gaps.min() < 1.0 or gaps.max() >= 180.0:
-        fail(
-            "geometry.rail_angles_deg",
-            list(g.rail_angles_deg),
-            "the rails must be distinct (at least 1 deg apart) and surround the platform "
-            "(every gap between neighbours below 180 deg)",
-        )
-    positive("slider.mass", p.slider.mass)
+        fail(f"geometry.{p.AZIMUTHS}", list(p.azimuths_deg),
+              f"the {chains} must be distinct (at least 1 deg apart) and surround the platform "
+              "(every gap between neighbours below 180 deg)")
+
+
+def validate_shared_tables(p: DeltaCommon) -> None:
+    """The rules of the tables every Delta kind has: platform, rod, drive, control."""
     validate_platform(p.platform)
     validate_rod(p.rod)
     validate_drive(p.drive)

@@ -22,21 +22,20 @@ from typing import Any, ClassVar
 import numpy as np
 
 from pinflex._checks import fail, non_negative, positive
-from pinflex.exceptions import ConfigError
+from pinflex._tables import Key, entry, ranges_of, variant
 from pinflex.params import (
-    PLAUSIBLE_RANGES,
+    Control,
     DeltaCommon,
     DeltaParameters,
+    DriveCore,
+    Platform,
+    Rod,
+    check_chains,
     check_ranges,
     check_rod_slenderness,
-    check_tube_mass,
     check_types,
-    parse_sections,
-    robot_table,
-    validate_control,
-    validate_drive,
-    validate_platform,
-    validate_rod,
+    kind_from_dict,
+    validate_shared_tables,
 )
 
 
@@ -44,89 +43,80 @@ from pinflex.params import (
 class RotaryGeometry:
     """Geometry of the rotary Delta [m, deg]."""
 
-    base_radius: float = 0.150
-    platform_radius: float = 0.050
-    arm_length: float = 0.250
-    rod_length: float = 0.550
-    rod_spacing: float = 0.060
-    motor_angles_deg: tuple[float, float, float] = (90.0, 210.0, 330.0)
+    base_radius: float = entry(0.150, "m", "R: distance from the centre to each motor axis",
+                               (1e-3, 10.0, "m"))
+    platform_radius: float = entry(0.050, "m", "r: radius of the circle of the platform's rod "
+                                   "joints", (1e-3, 10.0, "m"))
+    arm_length: float = entry(0.250, "m", "L_a: length of an upper arm, motor axis to elbow "
+                              "centre", (1e-3, 10.0, "m"))
+    rod_length: float = entry(0.550, "m", "L_b: length of every rod between its joint centres",
+                              (1e-3, 20.0, "m"))
+    rod_spacing: float = entry(0.060, "m", "d: distance between the two rods of a parallelogram, "
+                               "at the elbow and at the platform", (1e-4, 10.0, "m"))
+    motor_angles_deg: tuple[float, float, float] = entry(
+        (90.0, 210.0, 330.0), "deg", "azimuth of each motor about z, from x")
 
 
 @dataclass(frozen=True)
 class Hub:
     """The motor hub, turning with the arm [kg m^2]."""
 
-    inertia: float = 2.0e-4
+    inertia: float = entry(2.0e-4, "kg m^2", "inertia of the hub about the motor axis",
+                           (0.0, 1e3, "kg m^2"))
 
 
 @dataclass(frozen=True)
 class Arm:
-    """The upper arm: a tube along the arm, its mass rho A L_a."""
+    """The upper arm: a tube along the arm, its mass rho A L."""
 
-    youngs_modulus: float = 7.0e10
-    density: float = 2700.0
-    outer_diameter: float = 0.030
-    inner_diameter: float = 0.026
-    flexible: bool = False
-    modes_per_plane: int = 2
-    damping_ratio: float = 0.005
+    youngs_modulus: float = entry(7.0e10, "Pa", "Young's modulus of the arm material",
+                                  (1e5, 1e18, "Pa"))
+    density: float = entry(2700.0, "kg/m^3", "density of the arm material (mass rho A L_a)",
+                           (10.0, 1e5, "kg/m^3"))
+    outer_diameter: float = entry(0.030, "m", "outer diameter of the arm tube", (1e-5, 1.0, "m"))
+    inner_diameter: float = entry(0.026, "m", "inner diameter of the arm tube", (0.0, 1.0, "m"))
+    flexible: bool = entry(False, "-", "true: the arm bends (clamped at the hub, both planes)")
+    modes_per_plane: int = entry(2, "-", "assumed bending modes per plane of a flexible arm",
+                                 (0, 10, "modes"))
+    damping_ratio: float = entry(0.005, "-", "modal damping ratio of the arm bending modes")
 
 
 @dataclass(frozen=True)
 class Elbow:
     """The elbow yoke: a point mass at the elbow centre [kg]."""
 
-    mass: float = 0.060
+    mass: float = entry(0.060, "kg", "mass of the yoke, a point at the elbow centre",
+                        (0.0, 1e3, "kg"))
 
 
 def _tube_mass(density: float, outer: float, inner: float, length: float) -> float:
     return density * math.pi * (outer**2 - inner**2) / 4.0 * length
 
 
-@dataclass(frozen=True)
-class RotaryRod:
-    """One rod of a parallelogram (the linear Delta's keys, carbon-fibre tube defaults)."""
+RotaryRod = variant(
+    Rod, "RotaryRod", __name__,
+    "One rod of a parallelogram (the linear Delta's keys, carbon-fibre tube defaults).",
+    {"mass": _tube_mass(1600.0, 0.012, 0.010, 0.550), "youngs_modulus": 1.1e11,
+     "density": 1600.0, "section": "tube", "outer_diameter": 0.012, "inner_diameter": 0.010})
 
-    mass: float = _tube_mass(1600.0, 0.012, 0.010, 0.550)
-    youngs_modulus: float = 1.1e11
-    density: float = 1600.0
-    section: str = "tube"
-    outer_diameter: float = 0.012
-    inner_diameter: float = 0.010
-    axial: str = "rigid"
-    modes_per_plane: int = 2
-    damping_ratio: float = 0.005
+RotaryPlatform = variant(
+    Platform, "RotaryPlatform", __name__,
+    "The moving platform [kg, kg m^2]; zero inertia means a thin disc of radius r.",
+    {"mass": 0.250})
 
+RotaryDrive = variant(
+    DriveCore, "RotaryDrive", __name__,
+    "Servo drive of one arm: motor and gearbox, no transmission.",
+    {"winding_inductance": 2.6e-3, "winding_resistance": 0.9, "supply_voltage": 300.0,
+     "rotor_inertia": 1.3e-4, "torque_constant": 0.46, "friction": 1.0e-3, "gear_ratio": 0.04,
+     "gear_stiffness": 3.0e4})
 
-@dataclass(frozen=True)
-class RotaryPlatform:
-    """The moving platform [kg, kg m^2]; zero inertia means a thin disc of radius r."""
-
-    mass: float = 0.250
-    inertia: tuple[float, float, float] = (0.0, 0.0, 0.0)
-
-
-@dataclass(frozen=True)
-class RotaryDrive:
-    """Servo drive of one arm: motor and gearbox, no transmission."""
-
-    winding_inductance: float = 2.6e-3
-    winding_resistance: float = 0.9
-    supply_voltage: float = 300.0
-    rotor_inertia: float = 1.3e-4
-    torque_constant: float = 0.46
-    friction: float = 1.0e-3
-    gear_ratio: float = 0.04
-    gear_stiffness: float = 3.0e4
-
-
-@dataclass(frozen=True)
-class RotaryControl:
-    """Cascade gains of each arm: kpp in (motor rad/s) per radian of arm-angle error."""
-
-    kpp: float = 4000.0
-    kpv: float = 1.0
-    tiv: float = 0.01
+RotaryControl = variant(
+    Control, "RotaryControl", __name__,
+    "Cascade gains of each arm: kpp in (motor rad/s) per radian of arm-angle error.",
+    {"kpp": 4000.0, "kpv": 1.0, "tiv": 0.01},
+    {"kpp": Key("(rad/s)/rad", "position gain: motor speed demand per radian of arm-angle "
+                "error", (0.0, 1e10, "(rad/s)/rad"))})
 
 
 ROTARY_SECTIONS: dict[str, type] = {
@@ -150,10 +140,10 @@ class RotaryDeltaParameters(DeltaCommon):
     hub: Hub = field(default_factory=Hub)
     arm: Arm = field(default_factory=Arm)
     elbow: Elbow = field(default_factory=Elbow)
-    rod: RotaryRod = field(default_factory=RotaryRod)  # type: ignore[assignment]
-    platform: RotaryPlatform = field(default_factory=RotaryPlatform)  # type: ignore[assignment]
-    drive: RotaryDrive = field(default_factory=RotaryDrive)
-    control: RotaryControl = field(default_factory=RotaryControl)
+    rod: Rod = field(default_factory=RotaryRod)
+    platform: Platform = field(default_factory=RotaryPlatform)
+    drive: DriveCore = field(default_factory=RotaryDrive)
+    control: Control = field(default_factory=RotaryControl)
 
     kind: ClassVar[str] = "rotary_delta"
     SECTIONS: ClassVar[dict[str, type]] = ROTARY_SECTIONS
@@ -221,41 +211,10 @@ def rotary_parameters_from_dict(data: Mapping[str, Any]) -> RotaryDeltaParameter
         ConfigError: unknown section or key (naming the kind a key belongs to), wrong
             type, a non-physical value, or a file of another kind.
     """
-    if not isinstance(data, Mapping):
-        raise ConfigError(f"a robot file is a table of sections, got {type(data).__name__}")
-    robot = robot_table(data)
-    if robot.get("kind") != "rotary_delta":
-        raise ConfigError(
-            f"robot.kind = {robot.get('kind', 'linear_delta')!r}: this reader takes "
-            '[robot] kind = "rotary_delta"', key="robot.kind",
-        )  # fmt: skip
-    data = {k: v for k, v in data.items() if k != "robot"}
-    geometry = data.get("geometry", {})
-    length = geometry.get("rod_length", RotaryGeometry.rod_length) if isinstance(
-        geometry, Mapping) else RotaryGeometry.rod_length  # fmt: skip
-    params = RotaryDeltaParameters(**parse_sections(data, ROTARY_SECTIONS, length))
-    check_tube_mass(params.rod, params.rod_area, params.geometry.rod_length, data.get("rod", {}))
-    return params
+    return kind_from_dict(RotaryDeltaParameters, data)
 
 
-ROTARY_RANGES: dict[str, tuple[float, float, str]] = {
-    **{k: v for k, v in PLAUSIBLE_RANGES.items()
-       if k.split(".")[0] in ("platform", "rod", "drive", "control")
-       and k != "drive.transmission"},
-    "geometry.base_radius": (1e-3, 10.0, "m"),
-    "geometry.platform_radius": (1e-3, 10.0, "m"),
-    "geometry.arm_length": (1e-3, 10.0, "m"),
-    "geometry.rod_length": (1e-3, 20.0, "m"),
-    "geometry.rod_spacing": (1e-4, 10.0, "m"),
-    "hub.inertia": (0.0, 1e3, "kg m^2"),
-    "arm.youngs_modulus": (1e5, 1e18, "Pa"),
-    "arm.density": (10.0, 1e5, "kg/m^3"),
-    "arm.outer_diameter": (1e-5, 1.0, "m"),
-    "arm.inner_diameter": (0.0, 1.0, "m"),
-    "arm.modes_per_plane": (0, 10, "modes"),
-    "elbow.mass": (0.0, 1e3, "kg"),
-    "control.kpp": (0.0, 1e10, "(rad/s)/rad"),
-}
+ROTARY_RANGES: dict[str, tuple[float, float, str]] = ranges_of(ROTARY_SECTIONS)
 """Plausible range ``(low, high, unit)`` of every numeric rotary-Delta key (the linear
 Delta's for the shared tables; ``kpp`` per radian of arm-angle error)."""
 
@@ -265,24 +224,11 @@ def _validate(p: RotaryDeltaParameters) -> None:
     check_ranges(p, ROTARY_RANGES)
     check_rod_slenderness(p)
     g = p.geometry
-    for key in ("base_radius", "platform_radius", "arm_length", "rod_length", "rod_spacing"):
-        positive(f"geometry.{key}", getattr(g, key))
-    if not g.base_radius > g.platform_radius:
-        fail("geometry.base_radius", g.base_radius,
-              f"must exceed geometry.platform_radius = {g.platform_radius!r}")
+    check_chains(p, "motors")
     if not g.rod_length > g.arm_length:
         fail("geometry.rod_length", g.rod_length,
               f"must be longer than geometry.arm_length = {g.arm_length!r} (else the platform "
               "cannot pass below the elbows)")
-    if not g.rod_spacing < 2.0 * g.platform_radius:
-        fail("geometry.rod_spacing", g.rod_spacing,
-              f"must be narrower than the platform, 2 r = {2.0 * g.platform_radius:.6g} m")
-    angles = np.mod(np.asarray(g.motor_angles_deg), 360.0)
-    gaps = np.diff(np.sort(np.append(angles, angles.min() + 360.0)))
-    if gaps.min() < 1.0 or gaps.max() >= 180.0:
-        fail("geometry.motor_angles_deg", list(g.motor_angles_deg),
-              "the motors must be distinct (at least 1 deg apart) and surround the platform "
-              "(every gap between neighbours below 180 deg)")
     non_negative("hub.inertia", p.hub.inertia)
     a = p.arm
     positive("arm.youngs_modulus", a.youngs_modulus)
@@ -299,10 +245,7 @@ def _validate(p: RotaryDeltaParameters) -> None:
     if not isinstance(a.flexible, bool):
         fail("arm.flexible", a.flexible, "must be true or false")
     non_negative("elbow.mass", p.elbow.mass)
-    validate_platform(p.platform)
-    validate_rod(p.rod)
-    validate_drive(p.drive)
-    validate_control(p.control)
+    validate_shared_tables(p)
 
 
 __all__ = [

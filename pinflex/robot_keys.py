@@ -1,26 +1,21 @@
-"""The robot file's keys (linear Delta) with their units and meaning; the commented file.
+"""The robot file's keys with their units and meaning, per kind; the commented robot file.
 
-:data:`KEYS` documents every key of :class:`pinflex.params.DeltaParameters` (the test
-suite checks that the two agree key for key); ``pinflex config`` prints
-:func:`commented_toml` and the documentation's robot-file reference is generated
-from the same table.
+Every key's default, unit, meaning and plausible range is declared once, on its
+table's field (:mod:`pinflex._tables`). :data:`KEYS` is the linear Delta's,
+:data:`ROTARY_KEYS` the rotary Delta's; ``pinflex config`` prints
+:func:`commented_toml` (any kind: a ``[robot] urdf`` file gets its
+``[drive]``/``[control]`` override keys), and the documentation's robot-file
+reference is generated from the same tables.
 """
 
 from __future__ import annotations
 
-from typing import NamedTuple
+from collections.abc import Mapping
 
+from pinflex._tables import Key, keys_of
 from pinflex.params import DeltaParameters, _toml_value
-
-
-class Key(NamedTuple):
-    """One key of the robot file."""
-
-    unit: str
-    """SI unit in brackets' notation (``m``, ``kg m^2``), ``-`` for a pure number or word."""
-    meaning: str
-    """What the value is, in one line."""
-
+from pinflex.params_rotary import RotaryDeltaParameters
+from pinflex.robot_file import RobotFile, UrdfRobotFile
 
 SECTIONS: dict[str, str] = {
     "geometry": "Geometry of the linear Delta",
@@ -30,66 +25,100 @@ SECTIONS: dict[str, str] = {
     "drive": "Servo drive of one slider: motor, gearbox, transmission (all three equal)",
     "control": "Cascade controller of each chain (position P, velocity PI)",
 }
-"""Every section of the robot file, in file order, with its one-line title."""
+"""Every section of the linear Delta's robot file, in file order, with its one-line title."""
 
-KEYS: dict[str, Key] = {
-    "geometry.base_radius": Key("m", "R: radius of the circle of the rail axes"),
-    "geometry.platform_radius": Key("m", "r: radius of the circle of the platform's rod joints"),
-    "geometry.rod_length": Key("m", "L: length of every rod between its joint centres"),
-    "geometry.rod_spacing": Key("m", "d: distance between the two rods of a parallelogram"),
-    "geometry.rail_angles_deg": Key("deg", "angle of each rail about z, from x"),
-    "slider.mass": Key("kg", "mass of one slider"),
-    "platform.mass": Key("kg", "mass of the platform"),
-    "platform.inertia": Key("kg m^2", "principal moments [Ixx, Iyy, Izz] about its centre; "
-                            "all zero = thin disc of radius r"),
-    "rod.mass": Key("kg", "mass of one rod"),
-    "rod.youngs_modulus": Key("Pa", "Young's modulus E of the rod material"),
-    "rod.density": Key("kg/m^3", "density rho of the rod material"),
-    "rod.section": Key("-", '"solid_circle" (diameter from mass, density, length) or "tube"'),
-    "rod.outer_diameter": Key("m", "outer diameter of a tube (tube only)"),
-    "rod.inner_diameter": Key("m", "inner diameter of a tube (tube only; mass follows from "
-                              "rho A L)"),
-    "rod.axial": Key("-", '"rigid" or "elastic" (axial stretch of the rods)'),
-    "rod.modes_per_plane": Key("-", "assumed bending modes per plane per rod; 0 = rigid rods"),
-    "rod.damping_ratio": Key("-", "modal damping ratio of the rod bending modes"),
-    "drive.winding_inductance": Key("H", "armature winding inductance"),
-    "drive.winding_resistance": Key("ohm", "armature winding resistance"),
-    "drive.supply_voltage": Key("V", "largest armature voltage the amplifier gives"),
-    "drive.rotor_inertia": Key("kg m^2", "motor rotor inertia"),
-    "drive.torque_constant": Key("N m/A", "motor torque constant (= back-EMF constant "
-                                 "[V s/rad])"),
-    "drive.friction": Key("N m s/rad", "viscous friction at the motor"),
-    "drive.gear_ratio": Key("-", "gearbox output speed / motor speed"),
-    "drive.gear_stiffness": Key("N m/rad", "torsional stiffness at the gearbox output"),
-    "drive.transmission": Key("m/rad", "slider travel per radian of gearbox output"),
-    "drive.max_current": Key("A", "armature current limit (checked by tune --check-move)"),
-    "drive.max_motor_speed": Key("rad/s", "motor speed limit (checked by tune --check-move)"),
-    "control.kpp": Key("(rad/s)/m", "position gain: motor speed demand per metre of slider "
-                       "error"),
-    "control.kpv": Key("V/(rad/s)", "velocity gain: volts per motor rad/s of speed error"),
-    "control.tiv": Key("s", "integration time constant of the velocity PI"),
+ROTARY_SECTIONS: dict[str, str] = {
+    "geometry": "Geometry of the rotary Delta",
+    "hub": "The motor hub, turning with the arm (all three equal)",
+    "arm": "An upper arm: a tube, its mass rho A L_a (all three equal)",
+    "elbow": "The elbow yoke, a point mass (all three equal)",
+    "rod": "One rod of a parallelogram (all six equal)",
+    "platform": "The moving platform",
+    "drive": "Servo drive of one arm: motor and gearbox, no transmission (all three equal)",
+    "control": "Cascade controller of each arm (position P, velocity PI)",
 }
-"""Every key of the robot file (``section.name``) with its unit and meaning."""
+"""Every section of the rotary Delta's robot file, in file order, with its one-line title."""
+
+URDF_SECTIONS: dict[str, str] = {
+    "drive": "Overrides of every actuator's drive attributes (else the URDF extension's)",
+    "control": "Overrides of every actuator's cascade gains (else the URDF extension's)",
+}
+"""The override tables of a ``[robot] urdf`` file, with their one-line titles."""
+
+KEYS: dict[str, Key] = keys_of(DeltaParameters.SECTIONS)
+"""Every key of the linear Delta's robot file (``section.name``) with its unit and meaning."""
+
+ROTARY_KEYS: dict[str, Key] = keys_of(RotaryDeltaParameters.SECTIONS)
+"""Every key of the rotary Delta's robot file with its unit and meaning."""
+
+URDF_KEYS: dict[str, Key] = {
+    **{k: v for k, v in KEYS.items() if k.partition(".")[0] in URDF_SECTIONS},
+    "drive.transmission": KEYS["drive.transmission"]._replace(
+        meaning="joint travel per radian of gearbox output (actuators on prismatic joints "
+        "only)"),
+    "control.kpp": KEYS["control.kpp"]._replace(
+        unit="(rad/s)/m or (rad/s)/rad", meaning="position gain: motor speed demand per "
+        "metre (prismatic) or radian (revolute) of actuator error"),
+}
+"""The override keys of a ``[robot] urdf`` file with their unit and meaning."""
 
 
-def commented_toml(params: DeltaParameters | None = None) -> str:
+def _rows(table: str, values: Mapping[str, object], keys: Mapping[str, Key],
+          commented: frozenset[str] = frozenset()) -> list[str]:
+    rows = [(f"{'# ' if name in commented else ''}{name} = {_toml_value(value)}",
+             keys[f"{table}.{name}"]) for name, value in values.items()]
+    width = max(len(text) for text, _ in rows)
+    return [f"{text:<{width}}  # [{key.unit}] {key.meaning}" for text, key in rows]
+
+
+def commented_toml(params: RobotFile | None = None,
+                   extension: Mapping[str, float] | None = None) -> str:
     """A complete robot file with a comment giving every key's unit and meaning.
 
     Args:
-        params: the values to write (default: the reference robot).
+        params: the values to write, of any kind (default: the reference linear Delta).
+        extension: for a ``[robot] urdf`` file, the value of each override key that
+            its actuators share in the URDF (``section.name``): written commented out
+            where the file does not override it (a key the actuators do not share, or
+            lack, is left out).
     """
     params = DeltaParameters() if params is None else params
+    if isinstance(params, UrdfRobotFile):
+        return _urdf_toml(params, extension or {})
+    rotary = isinstance(params, RotaryDeltaParameters)
+    titles, keys = (ROTARY_SECTIONS, ROTARY_KEYS) if rotary else (SECTIONS, KEYS)
     lines = ["# pinflex robot file: every key is optional and defaults to the value shown",
-             "# (the reference robot); units in brackets.", ""]
+             "# (the " + ("rotary Delta of the spec" if rotary else "reference robot")
+             + "); units in brackets.", ""]
+    if rotary:
+        lines += ["[robot]", 'kind = "rotary_delta"', ""]
     for section, values in params.to_dict().items():
-        lines.append(f"[{section}]  # {SECTIONS[section]}")
-        rows = [(f"{name} = {_toml_value(value)}", KEYS[f"{section}.{name}"])
-                for name, value in values.items()]
-        width = max(len(text) for text, _ in rows)
-        for text, key in rows:
-            lines.append(f"{text:<{width}}  # [{key.unit}] {key.meaning}")
+        lines.append(f"[{section}]  # {titles[section]}")
+        lines += _rows(section, values, keys)
         lines.append("")
     return "\n".join(lines)
 
 
-__all__ = ["KEYS", "SECTIONS", "Key", "commented_toml"]
+def _urdf_toml(params: UrdfRobotFile, extension: Mapping[str, float]) -> str:
+    data = params.to_dict()
+    lines = ["# pinflex robot file of a URDF robot: the URDF (with the pinflex extension)",
+             "# describes the robot; [drive] and [control] override every actuator's",
+             "# attributes. Keys commented out show the URDF's value; units in brackets.",
+             "", "[robot]"]
+    lines += [f"{k} = {_toml_value(v)}" for k, v in data["robot"].items()]
+    lines.append("")
+    for section, title in URDF_SECTIONS.items():
+        given = data[section]
+        shared = {name for name in params.SECTIONS[section]
+                  if f"{section}.{name}" in extension and name not in given}
+        values = {name: given[name] if name in given else extension[f"{section}.{name}"]
+                  for name in params.SECTIONS[section] if name in given or name in shared}
+        lines.append(f"[{section}]  # {title}")
+        if values:
+            lines += _rows(section, values, URDF_KEYS, frozenset(shared))
+        lines.append("")
+    return "\n".join(lines)
+
+
+__all__ = ["KEYS", "ROTARY_KEYS", "ROTARY_SECTIONS", "SECTIONS", "URDF_KEYS", "URDF_SECTIONS",
+           "Key", "commented_toml"]

@@ -19,7 +19,7 @@ import pinflex
 
 LAYERS: tuple[tuple[str, ...], ...] = (
     ("exceptions", "_version"),
-    ("_checks", "_rk4", "_buffered", "_display", "fileio", "resources"),
+    ("_checks", "_tables", "_rk4", "_buffered", "_display", "fileio", "resources"),
     ("params", "plotting", "results"),
     ("params_rotary",),
     ("robot_file",),

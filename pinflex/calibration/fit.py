@@ -63,6 +63,7 @@ import logging
 import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
+from typing import Any, Generic, TypeVar
 
 import numpy as np
 import scipy.linalg
@@ -142,8 +143,12 @@ class PlatformModes:
     mode_indices: np.ndarray
 
 
+P = TypeVar("P", bound=RobotFile)
+"""The robot-file object a calibration starts from and returns (any kind)."""
+
+
 @dataclass(frozen=True)
-class CalibrationResult:
+class CalibrationResult(Generic[P]):
     """Identified parameters with the fit's residual and identifiability.
 
     Attributes:
@@ -160,7 +165,7 @@ class CalibrationResult:
         rank: numerical rank of S (RANK_TOLERANCE relative, SENSITIVITY_FLOOR absolute).
         condition: sigma_max / sigma_min of S (inf when rank-deficient).
         identifiable: rank equals the number of free parameters.
-        params: the calibrated robot.
+        params: the calibrated robot file (of the kind of the initial one).
         evaluations: model builds (1 per residual, plus 2 per central-difference key
             with the Jacobian).
         message: the solver's message.
@@ -182,7 +187,7 @@ class CalibrationResult:
     rank: int
     condition: float
     identifiable: bool
-    params: RobotFile
+    params: P
     evaluations: int
     message: str
     derived: dict[str, float] = field(default_factory=dict)
@@ -236,8 +241,9 @@ class CalibrationResult:
 # ------------------------------------------------------------ parameters
 def _bounds(params: RobotFile, free: FreeParameter, robot: Robot) -> tuple[float, float]:
     x0 = parameter_value(params, free.key, robot)
-    if free.key == TUBE_AT_FIXED_MASS:
-        solid = math.sqrt(4.0 * params.rod.mass / (params.rod.density * params.geometry.rod_length)
+    if free.key == TUBE_AT_FIXED_MASS:  # a Delta kind's (check_key)
+        delta: Any = params
+        solid = math.sqrt(4.0 * delta.rod.mass / (delta.rod.density * delta.geometry.rod_length)
                           / math.pi)
         lo_default, hi_default = solid, DEFAULT_BOUND_FACTOR * x0
     else:
@@ -467,13 +473,13 @@ def sensitivities(params: RobotFile, keys: Sequence[str],
 
 
 def calibrate(
-    params: RobotFile,
+    params: P,
     target_hz: Sequence[float],
     free: Sequence[FreeParameter | str],
     pose: Sequence[float] | None = None,
     progress: Callable[[int, float], None] | None = None,
     max_evaluations: int = 40,
-) -> CalibrationResult:
+) -> CalibrationResult[P]:
     """Identify ``free`` so that the platform-z resonances equal ``target_hz`` (ascending).
 
     Args:

@@ -130,14 +130,15 @@ def check_key(params: RobotFile, key: str) -> None:
             f"{', '.join(keys)}", key=key)
 
 
-def parameter_value(params: RobotFile, key: str, robot: Robot | None = None) -> float:
+def parameter_value(params: RobotFile, key: str,
+                    robot: Robot | RobotModel | None = None) -> float:
     """Current value of a free parameter (the rod's outer diameter for TUBE_AT_FIXED_MASS).
 
     Args:
         params: the robot file.
         key: the free parameter.
-        robot: its robot, when built (a URDF robot's key that the file does not
-            override is read from its actuators).
+        robot: its robot (or rigid model), when built (a URDF robot's key that the file
+            does not override is read from its actuators).
 
     Raises:
         ConfigError: an unknown key, or a URDF robot whose actuators differ in it.
@@ -150,8 +151,10 @@ def parameter_value(params: RobotFile, key: str, robot: Robot | None = None) -> 
     if name in table:
         return float(table[name])
     assert isinstance(params, UrdfRobotFile)  # a Delta kind's table holds every key
-    model = robot.robot if robot is not None else RobotModel.from_file(
-        params.urdf, params.package_dirs)
+    if robot is None:
+        model = RobotModel.from_file(params.urdf, params.package_dirs)
+    else:
+        model = robot if isinstance(robot, RobotModel) else robot.robot
     acts = [a for a in model.actuated if name != "transmission" or a.kind == "prismatic"]
     values = {a.actuator.name: a.parameter(name) for a in acts}
     if not values:
@@ -303,8 +306,8 @@ class _Changes:
             return KeyEffect(key, MODULUS, moduli=moduli)
         carried = set(self.inertias) & flexible["carried"]
         if carried:
-            names = ", ".join(robot.robot.model.names[j] for j in sorted(carried))
-            return none(f"it changes inertias on or carried by a flexible link (joints {names})")
+            joints = ", ".join(robot.robot.model.names[j] for j in sorted(carried))
+            return none(f"it changes inertias on or carried by a flexible link (joints {joints})")
         inertias = {}
         for jid, change in self.inertias.items():
             if not _affine(change, twice.inertias.get(jid, np.zeros((6, 6)))):

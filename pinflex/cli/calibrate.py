@@ -39,10 +39,10 @@ def register(subparsers: argparse._SubParsersAction) -> None:
             "The robot may be of any kind (a [robot] urdf file's keys are its [drive] and "
             "[control] overrides). Free parameters are robot-file keys with float values (e.g. "
             "drive.transmission, geometry.rod_spacing) or rod.outer_diameter, meaning a tube "
-            "rod of unchanged mass (inner diameter follows). Bounds: KEY=LOWER:UPPER, default [x0/2, 2 x0] "
-            "(rod.outer_diameter: [solid diameter, 2 x0]). Writes the calibrated robot file "
-            "and reports the residual and the identifiability (rank and condition of the "
-            "normalised sensitivity matrix)."
+            "rod of unchanged mass (inner diameter follows). Bounds: KEY=LOWER:UPPER, default "
+            "[x0/2, 2 x0] (rod.outer_diameter: [solid diameter, 2 x0]). Writes the calibrated "
+            "robot file and reports the residual and the identifiability (rank and condition "
+            "of the normalised sensitivity matrix)."
         ),
     )
     add_config(p)
