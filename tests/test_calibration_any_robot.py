@@ -9,11 +9,10 @@ and a calibration recovers a known perturbation.
 from __future__ import annotations
 
 import json
-from functools import cache
 
 import numpy as np
 import pytest
-import scipy.linalg
+from elastic_modes import elastic_modes, exact_sensitivity
 
 from pinflex.calibration.fit import (
     TUBE_AT_FIXED_MASS,
@@ -25,7 +24,6 @@ from pinflex.calibration.fit import (
     with_parameters,
 )
 from pinflex.calibration.keys import MASS, MODULUS, NONE, SECTION, UNSEEN, key_effect
-from pinflex.calibration.sensitivity import ExactSensitivity
 from pinflex.cli.main import main
 from pinflex.exceptions import ConfigError
 from pinflex.params_rotary import RotaryDeltaParameters
@@ -53,22 +51,8 @@ tests/test_sensitivity.py, measured there below 1e-8); a dropped equilibrium-shi
 closure term is ~1e-4."""
 
 
-@cache
-def _model(params, pose):
-    """w^2 [rad^2/s^2] and full-space shapes of the elastic modes, robot and equilibrium."""
-    robot = build_robot(params)
-    eq = robot.equilibrium(np.asarray(pose))
-    mass, stiff, _, jac = robot.mechanical_modes.matrices(eq)
-    basis = scipy.linalg.null_space(jac)
-    lam, vec = scipy.linalg.eigh(basis.T @ stiff @ basis, basis.T @ mass @ basis)
-    elastic = lam > (2.0 * np.pi) ** 2
-    return robot, eq, lam[elastic], (basis @ vec)[:, elastic]
-
-
-@cache
-def _exact(params, pose) -> ExactSensitivity:
-    robot, eq, _, _ = _model(params, pose)
-    return ExactSensitivity(robot, eq)
+_model = elastic_modes
+_exact = exact_sensitivity
 
 
 CASES = (
@@ -105,8 +89,11 @@ def test_rotary_exact_sensitivities_match_differences_of_the_frequencies(case):
 
 
 def test_what_the_rotary_keys_move():
-    """The effects found on the model: the rigid arm's modulus is unseen, the flexible arm's
-    a modulus; masses carried by a flexible arm, geometry and a tube's mass fall back."""
+    """What the rotary keys move, found on the model (exact or fallback, with the reason).
+
+    The rigid arm's modulus is unseen, the flexible arm's a modulus; masses carried by a
+    flexible arm, geometry and a tube's mass fall back to differences.
+    """
     robot = build_robot(ROTARY)
     kinds = {k: key_effect(ROTARY, k, robot).kind for k in (
         "arm.youngs_modulus", "hub.inertia", "elbow.mass", "rod.youngs_modulus",
@@ -155,8 +142,10 @@ def urdf_robot(tmp_path_factory):
 
 
 def test_urdf_robot_calibration_recovers_its_drive(urdf_robot, capsys):
-    """A [robot] urdf robot: its drive key read from the extension, identified exactly, and
-    written as an override; the same frequencies as the rotary kind."""
+    """A [robot] urdf robot's drive key: read from the extension, identified, written back.
+
+    Its frequencies equal the rotary kind's; the key is exact and becomes an override.
+    """
     generic = load_robot_file(urdf_robot / "generic.toml")
     assert parameter_value(generic, "drive.gear_stiffness") == ROTARY.drive.gear_stiffness
     np.testing.assert_allclose(platform_z_modes(generic, HOME).frequencies_hz,
@@ -181,6 +170,7 @@ def test_urdf_robot_calibration_recovers_its_drive(urdf_robot, capsys):
     ("geometry.motor_angles_deg", "free parameter 'geometry.motor_angles_deg'"),
 ])
 def test_cli_calibrate_refuses_keys_the_rotary_delta_lacks(tmp_path, capsys, free, match):
+    """A key the rotary Delta lacks (or that holds no real number): exit 2, naming it."""
     config = tmp_path / "rotary.toml"
     config.write_text('[robot]\nkind = "rotary_delta"\n')
     status = main(["calibrate", "--config", str(config), "--target-hz", "100", "--free", free,
@@ -191,6 +181,7 @@ def test_cli_calibrate_refuses_keys_the_rotary_delta_lacks(tmp_path, capsys, fre
 
 
 def test_urdf_robot_keys_it_lacks_are_config_errors(urdf_robot):
+    """A URDF robot has only its [drive]/[control] keys (no transmission on revolutes)."""
     generic = load_robot_file(urdf_robot / "generic.toml")
     for key, match in (("rod.youngs_modulus", "must be a key of this urdf robot file"),
                        (TUBE_AT_FIXED_MASS, "needs a robot file with a [rod] table"),

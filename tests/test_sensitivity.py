@@ -2,11 +2,9 @@
 
 from __future__ import annotations
 
-from functools import cache
-
 import numpy as np
 import pytest
-import scipy.linalg
+from elastic_modes import elastic_modes, exact_sensitivity
 
 from pinflex.calibration.fit import (
     TUBE_AT_FIXED_MASS,
@@ -15,10 +13,8 @@ from pinflex.calibration.fit import (
     sensitivity_methods,
     with_parameters,
 )
-from pinflex.delta.robot import Delta
 from pinflex.exceptions import ConfigError
 from pinflex.params import DeltaParameters
-from pinflex.calibration.sensitivity import ExactSensitivity
 
 DRIVE_KEYS = ("drive.gear_stiffness", "drive.gear_ratio", "drive.transmission",
               "drive.rotor_inertia")
@@ -73,27 +69,13 @@ largest derivative: the fallback's O(h^2) truncation at RELATIVE_STEP = 1e-4 is 
 matrices are nearly linear in these keys (measured <= 2e-10)."""
 
 
-@cache
-def _model(params: DeltaParameters, pose: tuple[float, ...]):
-    """Delta, equilibrium, w^2 [rad^2/s^2] and full-space shapes of the elastic modes."""
-    delta = Delta(params)
-    eq = delta.equilibrium(np.asarray(pose))
-    mass, stiff, _, jac = delta.mechanical_modes.matrices(eq)
-    basis = scipy.linalg.null_space(jac)
-    lam, vec = scipy.linalg.eigh(basis.T @ stiff @ basis, basis.T @ mass @ basis)
-    elastic = lam > (2.0 * np.pi) ** 2
-    return delta, eq, lam[elastic], (basis @ vec)[:, elastic]
+_model = elastic_modes
+_exact = exact_sensitivity
 
 
 def _perturbed(params: DeltaParameters, key: str, sign: float, pose: tuple[float, ...]):
     x = parameter_value(params, key)
     return _model(with_parameters(params, {key: x + sign * STEP * x}), pose)
-
-
-@cache
-def _exact(params: DeltaParameters, pose: tuple[float, ...]) -> ExactSensitivity:
-    delta, eq, _, _ = _model(params, pose)
-    return ExactSensitivity(delta, eq)
 
 
 CASES = (
@@ -206,8 +188,10 @@ def test_methods_and_errors():
 
 
 def test_keys_outside_the_mechanical_subsystem_do_not_move_its_modes():
-    """UNSEEN_KEYS: a 20 % change leaves the mechanical matrices (hence every mode) unchanged,
-    and their exact sensitivities are zero."""
+    """UNSEEN_KEYS: a 20 % change leaves every mechanical mode unchanged; exact zeros.
+
+    (The mechanical matrices do not depend on them, so the modes are bit-identical.)
+    """
     from pinflex.calibration.fit import platform_z_modes
 
     f0 = platform_z_modes(BASE, OFF_CENTRE).frequencies_hz
