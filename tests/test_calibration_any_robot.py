@@ -12,7 +12,7 @@ import json
 
 import numpy as np
 import pytest
-from elastic_modes import elastic_modes, exact_sensitivity
+from elastic_modes import assert_exact_matches_differences
 
 from pinflex.calibration.fit import (
     TUBE_AT_FIXED_MASS,
@@ -21,7 +21,6 @@ from pinflex.calibration.fit import (
     platform_z_modes,
     sensitivities,
     sensitivity_methods,
-    with_parameters,
 )
 from pinflex.calibration.keys import MASS, MODULUS, NONE, SECTION, UNSEEN, key_effect
 from pinflex.cli.main import main
@@ -51,10 +50,6 @@ tests/test_sensitivity.py, measured there below 1e-8); a dropped equilibrium-shi
 closure term is ~1e-4."""
 
 
-_model = elastic_modes
-_exact = exact_sensitivity
-
-
 CASES = (
     [(ROTARY, HOME, k) for k in ("drive.gear_stiffness", "drive.gear_ratio",
                                  "drive.rotor_inertia", TUBE_AT_FIXED_MASS)]
@@ -75,17 +70,7 @@ def _case_id(case) -> str:
 @pytest.mark.parametrize("case", CASES, ids=_case_id)
 def test_rotary_exact_sensitivities_match_differences_of_the_frequencies(case):
     """Exact d f / d p of every elastic mode against differences of rebuilt rotary Deltas."""
-    params, pose, key = case
-    _, _, lam, shapes = _model(params, pose)
-    x = parameter_value(params, key)
-    exact = _exact(params, pose).eigenvalue_derivatives(shapes, lam, [key])[:, 0]
-    lam_p = _model(with_parameters(params, {key: x * (1 + STEP)}), pose)[2]
-    lam_m = _model(with_parameters(params, {key: x * (1 - STEP)}), pose)[2]
-    fd_ln = (np.sqrt(lam_p) - np.sqrt(lam_m)) / (2.0 * STEP) / np.sqrt(lam)
-    exact_ln = exact * x / (2.0 * lam)
-    scale = np.max(np.abs(exact_ln))
-    assert scale > 1e-5  # the key moves the modes
-    assert np.max(np.abs(exact_ln - fd_ln)) < FREQUENCY_TOLERANCE * scale
+    assert_exact_matches_differences(*case, STEP, FREQUENCY_TOLERANCE)
 
 
 def test_what_the_rotary_keys_move():

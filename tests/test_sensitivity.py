@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from elastic_modes import elastic_modes, exact_sensitivity
+from elastic_modes import assert_exact_matches_differences, elastic_modes, exact_sensitivity
 
 from pinflex.calibration.fit import (
     TUBE_AT_FIXED_MASS,
@@ -98,18 +98,7 @@ def _case_id(case) -> str:
 @pytest.mark.parametrize("case", CASES, ids=_case_id)
 def test_exact_frequency_sensitivities_match_differences_of_the_frequencies(case):
     """Exact d f / d p of every elastic mode against differences of rebuilt robots."""
-    params, pose, key = case
-    _, _, lam, shapes = _model(params, pose)
-    x = parameter_value(params, key)
-    exact = _exact(params, pose).eigenvalue_derivatives(shapes, lam, [key])[:, 0]
-    lam_p = _perturbed(params, key, 1.0, pose)[2]
-    lam_m = _perturbed(params, key, -1.0, pose)[2]
-    fd = (np.sqrt(lam_p) - np.sqrt(lam_m)) / (2.0 * STEP * x)  # d omega / dp
-    exact_ln = exact * x / (2.0 * lam)  # d ln omega / d ln p = d ln f / d ln p
-    fd_ln = fd * x / np.sqrt(lam)
-    scale = np.max(np.abs(exact_ln))
-    assert scale > 1e-5  # the key moves the modes
-    assert np.max(np.abs(exact_ln - fd_ln)) < FREQUENCY_TOLERANCE * scale
+    assert_exact_matches_differences(*case, STEP, FREQUENCY_TOLERANCE)
 
 
 @pytest.mark.parametrize("case", SHIFT_CASES, ids=_case_id)
