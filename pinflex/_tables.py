@@ -18,6 +18,10 @@ from typing import Any, NamedTuple, TypeVar
 
 T = TypeVar("T")
 
+ROBOT_KINDS = ("linear_delta", "rotary_delta")
+"""The built-in robot kinds of ``[robot] kind`` (a ``[robot] urdf`` file is the third way).
+Here, free of imports, so that ``pinflex config --help`` lists them without NumPy."""
+
 METADATA = "pinflex.key"
 """The field-metadata entry that holds a key's :class:`Key`."""
 
@@ -79,4 +83,4 @@ def variant(base: type[T], name: str, module: str, doc: str, defaults: Mapping[s
     return cls
 
 
-__all__ = ["METADATA", "Key", "entry", "keys_of", "ranges_of", "variant"]
+__all__ = ["METADATA", "ROBOT_KINDS", "Key", "entry", "keys_of", "ranges_of", "variant"]

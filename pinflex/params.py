@@ -23,7 +23,7 @@ from typing import Any, ClassVar, TypeVar
 import numpy as np
 
 from pinflex._checks import fail, non_negative, positive
-from pinflex._tables import entry, ranges_of
+from pinflex._tables import ROBOT_KINDS, entry, ranges_of
 from pinflex.exceptions import ConfigError
 from pinflex.fileio import read_text_file
 
@@ -391,8 +391,6 @@ def _coerce(key: str, value: Any, default: Any) -> Any:
     raise TypeError(f"unsupported default type for {key}")  # pragma: no cover
 
 
-ROBOT_KINDS = ("linear_delta", "rotary_delta")
-"""The built-in robot kinds of ``[robot] kind`` (a ``[robot] urdf`` file is the third way)."""
 
 
 def parse_sections(

@@ -4,14 +4,14 @@ from __future__ import annotations
 
 import argparse
 import sys
-from dataclasses import replace
+from typing import TYPE_CHECKING
 
+from pinflex._tables import ROBOT_KINDS
 from pinflex.cli.common import add_config, check_outputs, parameters
 from pinflex.exceptions import ConfigError
-from pinflex.fileio import atomic_write_text
-from pinflex.params import ROBOT_KINDS, DeltaParameters
-from pinflex.params_rotary import RotaryDeltaParameters
-from pinflex.robot_file import RobotFile, UrdfRobotFile
+
+if TYPE_CHECKING:
+    from pinflex.robot_file import RobotFile, UrdfRobotFile
 
 KINDS = (*ROBOT_KINDS, "urdf")
 """What ``--kind`` takes: the built-in kinds and ``urdf`` (a ``[robot] urdf`` file)."""
@@ -39,6 +39,9 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 def _robot_file(args: argparse.Namespace) -> RobotFile:
     """The robot file to print: of ``--config``, or the default of ``--kind``."""
+    from pinflex.params import DeltaParameters
+    from pinflex.params_rotary import RotaryDeltaParameters
+
     if args.config is None:
         if args.kind == "urdf":
             raise ConfigError("--kind urdf: a URDF robot's file names its URDF; give it with "
@@ -54,6 +57,8 @@ def _robot_file(args: argparse.Namespace) -> RobotFile:
 
 def _extension_values(spec: UrdfRobotFile) -> dict[str, float]:
     """The URDF's own value of each override key that all its actuators share."""
+    from dataclasses import replace
+
     from pinflex.calibration.keys import parameter_value
     from pinflex.rigid.model import RobotModel
     from pinflex.robot_file import numeric_keys
@@ -71,6 +76,8 @@ def _extension_values(spec: UrdfRobotFile) -> dict[str, float]:
 
 def run(args: argparse.Namespace) -> int:
     """Run ``pinflex config``."""
+    from pinflex.fileio import atomic_write_text
+    from pinflex.robot_file import UrdfRobotFile
     from pinflex.robot_keys import commented_toml
 
     check_outputs(args, {"--out": args.out})
