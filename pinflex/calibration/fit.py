@@ -14,9 +14,16 @@ the first cluster (214.79 Hz) and the symmetric drive mode, the three sliders
 moving together on their gearbox springs (595.03 Hz); by the robot's
 three-fold symmetry every other mode has a zero residue there.
 
+**Any robot.** The robot file may be of any kind (:mod:`pinflex.robot_file`);
+its robot is built through the kind registry (:func:`pinflex.flexible.robot.robot_of`),
+the platform is its end effector (``z``: the end effector's world z, from the
+position Jacobian of the equilibrium) and the pose defaults to its home pose.
+
 **Free parameters** are dotted robot-file keys with float values
 (``drive.transmission``, ``geometry.rod_spacing``, ``drive.gear_stiffness``,
-...), each with bounds, and the derived :data:`TUBE_AT_FIXED_MASS`
+...; a ``[robot] urdf`` file's are its ``[drive]``/``[control]`` overrides,
+:mod:`pinflex.calibration.keys`), each with bounds, and, for a kind with a
+``[rod]`` table, the derived :data:`TUBE_AT_FIXED_MASS`
 (``rod.outer_diameter``): the rod becomes a tube of the same mass, its inner
 diameter following from ``A = m / (rho L)``, so that only the bending
 stiffness EI (and the rods' small section inertia) changes. There is no
