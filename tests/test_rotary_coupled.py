@@ -210,6 +210,13 @@ def test_cli_bad_input_on_a_urdf_robot(files, capsys) -> None:
     status, _, err = _cli(capsys, "sweep", "--config", str(files[1]), "--set", "rod.mass", "1",
                           "--out", "s.parquet")
     assert status == 2 and "unknown key 'rod.mass': the keys of this urdf robot" in err
+    status, _, err = _cli(capsys, "sweep", "--config", str(files[1]), "--set",
+                          "drive.transmission", "0.03", "--out", "s.parquet")
+    assert status == 2 and "has no actuator on a prismatic joint" in err
+    status, _, err = _cli(capsys, "montecarlo", "--config", str(files[1]), "--dist",
+                          "elbow.mass", "normal", "0.06", "0.001", "--draws", "2", "--out",
+                          "m.parquet")
+    assert status == 2 and "unknown key 'elbow.mass'" in err
 
 
 def test_rk4_free_vibration_matches_the_linear_model() -> None:
