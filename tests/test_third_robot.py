@@ -148,3 +148,21 @@ def test_coupled_system_of_the_third_robot(robot) -> None:
     assert cs.output_names[3:6] == ("actuator_1", "actuator_2", "actuator_3")
     cm = coupled_modes(cs, robot.home_pose)
     assert np.all(cm.damping_ratios > 0.0) and np.all(np.real(cm.real_poles) < 0.0)
+
+
+def test_calibration_of_the_third_robot_inverts_the_closed_form(robot) -> None:
+    """calibrate on a URDF robot: its transmission (read from the extension, exact
+    sensitivity) fitted to the closed-form z mode of another transmission comes back."""
+    from pinflex.calibration.fit import calibrate, parameter_value
+
+    spec = robot.params
+    assert parameter_value(spec, "drive.transmission") == DRIVE["transmission"]
+    d, ell = DRIVE, 0.033
+    mass = M_P + M_S + 2 * M_R + 4 * M_R / 3
+    target = math.sqrt(d["gear_stiffness"] * (1 / (ell**2 * mass) + d["gear_ratio"] ** 2
+                                             / d["rotor_inertia"])) / (2 * math.pi)
+    res = calibrate(spec, [target], ["drive.transmission"])
+    assert res.sensitivity_methods == {"drive.transmission": "exact"}
+    # the closed form leaves out gravity's geometric stiffness, ~1e-9 on z (test above)
+    assert res.values[0] == pytest.approx(ell, rel=1e-8)
+    assert res.params.drive == {"transmission": res.values[0]}
