@@ -9,8 +9,8 @@ extension (all alike, else it cannot be one parameter).
 
 **What a key moves** (:func:`key_effect`) is found on the robot model itself,
 not from the key's name: the robot is rebuilt with the key changed by a
-step (:data:`PROBE_STEPS` of its value) and the two rigid models with their extensions
-are compared (joint placements and frames, link inertias, flexible-link
+step (:data:`PROBE_STEPS` of its value) and the two rigid models with their
+extensions are compared (joint placements and frames, link inertias, flexible-link
 declarations, actuators' drive parameters, closures, springs). The key then has
 an exact sensitivity (:mod:`pinflex.calibration.sensitivity`) when it moves
 only
@@ -18,9 +18,9 @@ only
 - :data:`DRIVE` -- one gearbox/rotor parameter (``gear_stiffness``,
   ``gear_ratio``, ``transmission``, ``rotor_inertia``) of some actuators, equal
   to the key's value: analytic partials of the gearbox/rotor entries;
-- :data:`MASS` -- rigid link inertias, affinely (checked at a second step
-  twice the step: the change must be twice the first to
-  :data:`AFFINE_TOLERANCE`), on joints not carried by a flexible link: the
+- :data:`MASS` -- rigid link inertias, affinely (checked on a second robot at
+  twice the step: its change must be twice the first's to
+  :data:`AFFINE_TOLERANCE`), on joints neither of nor below a flexible link: the
   derivative spatial inertia ``dI/dp`` per joint, exact for an affine
   dependence (a mass, a thin disc's moments, a hub inertia);
 - :data:`MODULUS` -- flexible links' Young's modulus, affinely: the elastic
@@ -32,8 +32,8 @@ only
   supply, torque constant, friction, limits, damping ratios, gains, spring
   damping): a zero sensitivity, exactly.
 
-Anything else (a geometry key moving joint placements, a rod mass changing a
-flexible link's density, a mass carried by a flexible link) gets
+Anything else (a geometry key moving joint placements, a solid rod's mass
+changing a flexible link's section, a mass carried by a flexible link) gets
 :data:`NONE`, with the reason, and the calibration differences the matrices.
 """
 
