@@ -187,3 +187,21 @@ def test_flexible_rods_have_the_pinned_pinned_modes(tmp_path) -> None:
     f1 = math.pi / (2.0 * L**2) * math.sqrt(ei / rho_a)
     near = np.sort(np.abs(modes.frequencies_hz / f1 - 1.0))
     assert near[0] <= 1e-12 and near[1] <= 1e-5, near[:4]
+
+
+def test_calibration_of_the_third_robot_inverts_the_closed_form(robot) -> None:
+    """calibrate on a URDF robot: its transmission (read from the extension, exact
+    sensitivity) fitted to the closed-form z mode of another transmission comes back."""
+    from pinflex.calibration.fit import calibrate, parameter_value
+
+    spec = robot.params
+    assert parameter_value(spec, "drive.transmission") == DRIVE["transmission"]
+    d, ell = DRIVE, 0.033
+    mass = M_P + M_S + 2 * M_R + 4 * M_R / 3
+    target = math.sqrt(d["gear_stiffness"] * (1 / (ell**2 * mass) + d["gear_ratio"] ** 2
+                                             / d["rotor_inertia"])) / (2 * math.pi)
+    res = calibrate(spec, [target], ["drive.transmission"])
+    assert res.sensitivity_methods == {"drive.transmission": "exact"}
+    # the closed form leaves out gravity's geometric stiffness, ~1e-9 on z (test above)
+    assert res.values[0] == pytest.approx(ell, rel=1e-8)
+    assert res.params.drive == {"transmission": res.values[0]}
