@@ -114,6 +114,10 @@ class DriveCore:
                                   (1e-2, 1e10, "N m/rad"))
 
 
+LIMIT_KEYS = ("max_current", "max_motor_speed")
+"""The ``[drive]`` keys that are limits, not dynamics (the planner and ``tune`` check them)."""
+
+
 @dataclass(frozen=True)
 class Drive(DriveCore):
     """Servo drive of one slider: motor, gearbox, transmission (all three equal)."""

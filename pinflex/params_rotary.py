@@ -13,6 +13,7 @@ All quantities SI. A revolute drive has no transmission: the gearbox spring
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections.abc import Mapping
 from dataclasses import dataclass, field
@@ -22,12 +23,14 @@ from typing import Any, ClassVar
 import numpy as np
 
 from pinflex._checks import fail, non_negative, positive
-from pinflex._tables import Key, entry, ranges_of, variant
+from pinflex._tables import METADATA, Key, entry, ranges_of, variant
 from pinflex.params import (
     Control,
     DeltaCommon,
     DeltaParameters,
+    Drive,
     DriveCore,
+    LIMIT_KEYS,
     Platform,
     Rod,
     check_chains,
@@ -104,12 +107,22 @@ RotaryPlatform = variant(
     "The moving platform [kg, kg m^2]; zero inertia means a thin disc of radius r.",
     {"mass": 0.250})
 
+_ArmDrive = dataclasses.make_dataclass(
+    "_ArmDrive", [(f.name, f.type, entry(f.default, *f.metadata[METADATA]))
+                  for f in dataclasses.fields(Drive) if f.name in LIMIT_KEYS],
+    bases=(DriveCore,), frozen=True, namespace={"__doc__": "A drive core with its limits."})
+_ArmDrive.__module__ = __name__
+
 RotaryDrive = variant(
-    DriveCore, "RotaryDrive", __name__,
-    "Servo drive of one arm: motor and gearbox, no transmission.",
+    _ArmDrive, "RotaryDrive", __name__,
+    "Servo drive of one arm: motor and gearbox, no transmission; its current and speed limits.",
     {"winding_inductance": 2.6e-3, "winding_resistance": 0.9, "supply_voltage": 300.0,
      "rotor_inertia": 1.3e-4, "torque_constant": 0.46, "friction": 1.0e-3, "gear_ratio": 0.04,
-     "gear_stiffness": 3.0e4})
+     "gear_stiffness": 3.0e4,
+     # ASSUMED (the spec gives no limits): the peak current of a servo of this torque
+     # constant (about 3x its rated current, 9.2 N m peak at the motor) and 5000 rpm,
+     # below the no-load speed U/K_t = 652 rad/s of the 300 V supply.
+     "max_current": 20.0, "max_motor_speed": 523.6})
 
 RotaryControl = variant(
     Control, "RotaryControl", __name__,

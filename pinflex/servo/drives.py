@@ -31,7 +31,7 @@ import casadi as ca
 import numpy as np
 
 from pinflex.exceptions import ConfigError
-from pinflex.params import Drive
+from pinflex.params import LIMIT_KEYS, Drive
 from pinflex.params_rotary import DeltaKind
 
 Expr: TypeAlias = "ca.SX | ca.MX | ca.DM | float | np.ndarray"
@@ -40,7 +40,7 @@ Expr: TypeAlias = "ca.SX | ca.MX | ca.DM | float | np.ndarray"
 StateVector: TypeAlias = "ca.SX | ca.MX | ca.DM | np.ndarray"
 """A drive state vector (current [A], rotor angle [rad], rotor speed [rad/s])."""
 
-LIMIT_FIELDS = ("max_current", "max_motor_speed")
+LIMIT_FIELDS = LIMIT_KEYS
 """Operating limits of a drive (checked by motion and tuning), not part of its dynamics."""
 
 DRIVE_FIELDS = tuple(f.name for f in fields(Drive) if f.name not in LIMIT_FIELDS)
