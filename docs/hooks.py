@@ -2,7 +2,9 @@
 
 A page asks for a generated section with a marker line (an HTML comment, invisible
 if the hook does not run): ``<!-- pinflex:robot-file -->`` (every robot-file key,
-its default, unit and meaning, from :data:`pinflex.robot_keys.KEYS`),
+its default, unit and meaning, from :data:`pinflex.robot_keys.KEYS`; the rotary
+Delta's, ``<!-- pinflex:robot-file-rotary -->``, and a URDF robot's override keys,
+``<!-- pinflex:robot-file-urdf -->``),
 ``<!-- pinflex:cli -->`` (the ``--help`` of every command, from the parsers) and
 ``<!-- pinflex:examples -->`` (each example script with its docstring).
 """
@@ -21,18 +23,48 @@ HELP_COLUMNS = "88"
 """Width argparse wraps the command help to."""
 
 
-def _robot_file() -> str:
-    from pinflex.params import DeltaParameters, _toml_value
-    from pinflex.robot_keys import KEYS, SECTIONS
+def _tables(params: object, keys: dict, sections: dict) -> str:
+    from pinflex.params import _toml_value
 
     out = []
-    for section, values in DeltaParameters().to_dict().items():
-        out += [f"### `[{section}]`", "", SECTIONS[section] + ".", "",
+    for section, values in params.to_dict().items():  # type: ignore[attr-defined]
+        if section == "robot":
+            continue
+        out += [f"### `[{section}]`", "", sections[section].rstrip(".") + ".", "",
                 "| key | default | unit | meaning |", "|---|---|---|---|"]
         for name, value in values.items():
-            key = KEYS[f"{section}.{name}"]
+            key = keys[f"{section}.{name}"]
             meaning = key.meaning.replace("|", "\\|")
             out.append(f"| `{name}` | `{_toml_value(value)}` | {key.unit} | {meaning} |")
+        out.append("")
+    return "\n".join(out)
+
+
+def _robot_file() -> str:
+    from pinflex.params import DeltaParameters
+    from pinflex.robot_keys import KEYS, SECTIONS
+
+    return _tables(DeltaParameters(), KEYS, SECTIONS)
+
+
+def _robot_file_rotary() -> str:
+    from pinflex.params_rotary import RotaryDeltaParameters
+    from pinflex.robot_keys import ROTARY_KEYS, ROTARY_SECTIONS
+
+    return _tables(RotaryDeltaParameters(), ROTARY_KEYS, ROTARY_SECTIONS)
+
+
+def _robot_file_urdf() -> str:
+    from pinflex.robot_keys import URDF_KEYS, URDF_SECTIONS
+
+    out = []
+    for section, title in URDF_SECTIONS.items():
+        out += [f"### `[{section}]`", "", title.rstrip(".") + ".", "",
+                "| key | unit | meaning |", "|---|---|---|"]
+        for name, key in URDF_KEYS.items():
+            if name.partition(".")[0] == section:
+                meaning = key.meaning.replace("|", "\\|")
+                out.append(f"| `{name.partition('.')[2]}` | {key.unit} | {meaning} |")
         out.append("")
     return "\n".join(out)
 
@@ -64,6 +96,8 @@ def _examples() -> str:
 
 GENERATORS = {
     "<!-- pinflex:robot-file -->": _robot_file,
+    "<!-- pinflex:robot-file-rotary -->": _robot_file_rotary,
+    "<!-- pinflex:robot-file-urdf -->": _robot_file_urdf,
     "<!-- pinflex:cli -->": _cli,
     "<!-- pinflex:examples -->": _examples,
 }
