@@ -25,12 +25,12 @@ import numpy as np
 from pinflex._checks import fail, non_negative, positive
 from pinflex._tables import METADATA, Key, entry, ranges_of, variant
 from pinflex.params import (
+    LIMIT_KEYS,
     Control,
     DeltaCommon,
     DeltaParameters,
     Drive,
     DriveCore,
-    LIMIT_KEYS,
     Platform,
     Rod,
     check_chains,
@@ -107,7 +107,7 @@ RotaryPlatform = variant(
     "The moving platform [kg, kg m^2]; zero inertia means a thin disc of radius r.",
     {"mass": 0.250})
 
-_ArmDrive = dataclasses.make_dataclass(
+_ArmDrive: type[DriveCore] = dataclasses.make_dataclass(
     "_ArmDrive", [(f.name, f.type, entry(f.default, *f.metadata[METADATA]))
                   for f in dataclasses.fields(Drive) if f.name in LIMIT_KEYS],
     bases=(DriveCore,), frozen=True, namespace={"__doc__": "A drive core with its limits."})

@@ -76,6 +76,7 @@ import numpy as np
 import scipy.linalg
 import scipy.optimize
 
+from pinflex._display import vector
 from pinflex.calibration import sensitivity as _exact
 from pinflex.calibration.keys import (
     TUBE_AT_FIXED_MASS,
@@ -456,7 +457,7 @@ def _pose(pose: Sequence[float] | None) -> np.ndarray | None:
         return None
     point = np.asarray(pose, float).ravel()
     if point.shape != (3,) or not np.all(np.isfinite(point)):
-        raise ConfigError(f"pose = {list(np.ravel(pose))}: need 3 finite coordinates [m]",
+        raise ConfigError(f"pose = {vector(pose)}: need 3 finite coordinates [m]",
                           key="pose")
     return point
 
@@ -504,7 +505,7 @@ def calibrate(
     """
     targets = np.sort(np.asarray(target_hz, dtype=float).ravel())
     if targets.size == 0 or not np.all(np.isfinite(targets)) or np.any(targets <= 0):
-        raise ConfigError(f"target_hz = {list(target_hz)}: need positive frequencies [Hz]",
+        raise ConfigError(f"target_hz = {vector(target_hz)}: need positive frequencies [Hz]",
                           key="target_hz")
     frees = [FreeParameter(f) if isinstance(f, str) else f for f in free]
     if not frees:

@@ -24,6 +24,7 @@ import numpy as np
 import pinocchio as pin
 
 from pinflex._checks import finite_vector, whole_number
+from pinflex._display import vector
 from pinflex.exceptions import AssemblyError, ConfigError, UnreachablePoseError
 from pinflex.flexible.mechanism import FlexibleMechanism
 from pinflex.flexible.modal import Equilibrium, MechanicalModes, ModalResult
@@ -194,7 +195,7 @@ class ParallelRobot:
             return self.assemble_pose(pose).q
         except AssemblyError as exc:
             raise UnreachablePoseError(
-                f"pose {list(np.ravel(pose))} cannot be assembled from the reference "
+                f"pose {vector(pose)} m cannot be assembled from the reference "
                 f"configuration: it is outside the workspace or too far from it ({exc})"
             ) from exc
 
