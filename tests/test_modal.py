@@ -323,3 +323,49 @@ def test_clamped_free_link_on_a_revolute_joint():
 def test_count_limits_the_modes():
     res = REFERENCE.modes(OFF, count=5)
     assert len(res.frequencies_hz) == len(res.labels) == res.shapes.shape[1] == 5
+
+
+def _shares_one_by_one(modes: MechanicalModes, q: np.ndarray, mass: np.ndarray,
+                       shapes: np.ndarray) -> list[dict[str, float]]:
+    """The kinetic-energy shares written out term by term (body by body, block by block)."""
+    mech, model = modes.mech, modes.mech.model
+    data = model.createData()
+    pin.computeJointJacobians(model, data, q)
+    energies: dict[str, np.ndarray] = {}
+    for jid, name in modes._bodies:
+        inertia = model.inertias[jid]
+        twist = pin.getJointJacobian(model, data, jid, pin.ReferenceFrame.LOCAL) @ shapes[:mech.nv]
+        energy = 0.5 * np.einsum("ik,ij,jk->k", twist, inertia.matrix(), twist)
+        com = data.oMi[jid].rotation @ (twist[:3] + np.cross(twist[3:].T, inertia.lever).T)
+        axis = np.argmax(np.abs(com), axis=0)
+        for k in range(3):
+            energies[f"{name} {'xyz'[k]}"] = np.where(axis == k, energy, 0.0)
+    for fl in mech.links:
+        n = fl.body.shapes_per_plane
+        first = mech.nv + fl.eta.start
+        for plane in (1, 2):
+            sl = slice(first + (plane - 1) * n, first + plane * n)
+            e = shapes[sl]
+            energies[f"{fl.name.replace('_', ' ')} bending plane {plane}"] = 0.5 * np.einsum(
+                "ik,ij,jk->k", e, mass[sl, sl], e)
+    for i, act in enumerate(modes.actuators):
+        r = mech.nx + i
+        energies[act.actuator.name.replace("_", " ")] = 0.5 * mass[r, r] * shapes[r] ** 2
+    total = sum(energies.values())
+    return [{name: float(e[k] / total[k]) for name, e in energies.items()}
+            for k in range(shapes.shape[1])]
+
+
+def test_energy_shares_against_the_terms_one_by_one():
+    """The vectorized shares equal the body-by-body sums to round-off, and sum to <= 1."""
+    modes = REFERENCE.mechanical_modes
+    res = REFERENCE.modes(OFF)
+    mass = modes.matrices(res.equilibrium)[0]
+    direct = _shares_one_by_one(modes, res.equilibrium.q, mass, res.shapes)
+    assert len(res.energy_shares) == len(direct) == len(res.frequencies_hz)
+    for kept, full in zip(res.energy_shares, direct, strict=True):
+        assert 0 < len(kept) <= 6 and sum(kept.values()) <= 1.0 + 1e-12
+        largest = sorted(full.values(), reverse=True)[:len(kept)]
+        np.testing.assert_allclose(sorted(kept.values(), reverse=True), largest, atol=1e-14)
+        for name, share in kept.items():
+            assert share == pytest.approx(full[name], abs=1e-14)

@@ -28,12 +28,12 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-import scipy.linalg
 
 from pinflex._display import modes_html, short_repr, span, vector
 from pinflex.coupled.system import MEASURED, CoupledSystem, OperatingPoint
 from pinflex.linear.analysis import modal_summary
 from pinflex.linear.model import LinearModel
+from pinflex.linear.nullspace import null_space
 from pinflex.linear.stability import Stability, stability
 from pinflex.robot_file import RobotFile
 
@@ -159,7 +159,7 @@ def _reduce_mechanics(cs: CoupledSystem, op: OperatingPoint) -> _Reduced:
     """Project the mechanical matrices at ``op`` on the loops' tangent space (+ rotors)."""
     mass, stiff, damp, jac = cs.robot.mechanical_modes.matrices(op.mechanical)
     nx, na = cs.nx, cs.n_chains
-    null_x = scipy.linalg.null_space(jac[:, :nx])
+    null_x = null_space(jac[:, :nx])
     nm = null_x.shape[1]
     null = np.zeros((nx + na, nm + na))
     null[:nx, :nm] = null_x

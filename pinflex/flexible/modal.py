@@ -27,6 +27,7 @@ from pinflex._display import modes_html, short_repr, span
 from pinflex.exceptions import AssemblyError, ConfigError
 from pinflex.flexible.mechanism import FlexibleMechanism
 from pinflex.flexible.potential import StaticFunctions, StaticTerms
+from pinflex.linear.nullspace import null_space
 
 log = logging.getLogger(__name__)
 
@@ -111,6 +112,11 @@ class MechanicalModes:
             for jid in range(1, model.njoints)
             if mech.model.inertias[jid].mass > 0.0
         ]
+        inertias = [mech.model.inertias[jid] for jid, _ in self._bodies]
+        self._body_inertia = np.array([i.matrix() for i in inertias]).reshape(-1, 6, 6)
+        self._com_velocity = np.array([_com_velocity_map(i.lever) for i in inertias]).reshape(
+            -1, 3, 6)
+        self._share_names, self._share_groups, self._share_mask = self._share_layout()
         self.coordinate_names = (
             self.robot.velocity_names()
             + mech.coordinate_names()
@@ -242,10 +248,10 @@ class MechanicalModes:
     def modes(self, eq: Equilibrium, count: int | None = None) -> ModalResult:
         """Undamped natural frequencies and mass-normalised shapes at an equilibrium."""
         mass, stiff, damp, jac = self.matrices(eq)
-        basis = scipy.linalg.null_space(jac) if jac.size else np.eye(mass.shape[0])
+        basis = null_space(jac)
         m_r = basis.T @ mass @ basis
         k_r = basis.T @ stiff @ basis
-        lam, vec = scipy.linalg.eigh(k_r, 0.5 * (m_r + m_r.T))
+        lam, vec = scipy.linalg.eigh(k_r, 0.5 * (m_r + m_r.T), check_finite=False)
         omega = np.sqrt(np.clip(lam, 0.0, None))
         freq = omega / (2.0 * np.pi)
         if np.any(lam < -((2 * np.pi * RIGID_BODY_HZ) ** 2)):
@@ -257,62 +263,88 @@ class MechanicalModes:
         omega = omega[elastic]
         if count is not None:
             freq, omega, shapes = freq[:count], omega[:count], shapes[:, :count]
-        zeta = np.einsum("ik,ij,jk->k", shapes, damp, shapes) / (2.0 * omega)
+        zeta = np.sum(shapes * (damp @ shapes), axis=0) / (2.0 * omega)
         shares = self._energy_shares(eq.q, mass, shapes)
         labels = [_label(s) for s in shares]
         return ModalResult(
             freq, zeta, labels, shapes, self.coordinate_names, n_rigid, eq, shares
         )
 
+    def _share_layout(self) -> tuple[list[str], np.ndarray, np.ndarray]:
+        """What the kinetic-energy shares are of, and the blocks of the coordinates they sum.
+
+        Returns the share names in table order (bodies x, y, z; flexible-link blocks, each
+        a bending plane or the axial mode; rotors), then for the blocks and rotors a 0/1
+        matrix (blocks, n_coords) of the coordinates (v, eta, theta_m) of each, and the
+        0/1 mask (n_coords, n_coords) of the mass entries within one block.
+        """
+        mech = self.mech
+        n = mech.nx + self.n_act
+        names = [f"{name} {axis}" for _, name in self._bodies for axis in "xyz"]
+        blocks: list[range] = []
+        for fl in mech.links:
+            first = mech.nv + fl.eta.start
+            per_plane = fl.body.shapes_per_plane
+            name = fl.name.replace("_", " ")
+            names += [f"{name} bending plane 1", f"{name} bending plane 2"]
+            blocks += [range(first, first + per_plane),
+                       range(first + per_plane, first + 2 * per_plane)]
+            if fl.body.spec.axial_mode:
+                names.append(f"{name} axial")
+                blocks.append(range(first + 2 * per_plane, first + 2 * per_plane + 1))
+        for i, act in enumerate(self.actuators):
+            names.append(act.actuator.name.replace("_", " "))
+            blocks.append(range(mech.nx + i, mech.nx + i + 1))
+        groups = np.zeros((len(blocks), n))
+        for k, block in enumerate(blocks):
+            groups[k, list(block)] = 1.0
+        return names, groups, groups.T @ groups
+
     def _energy_shares(
         self, q: np.ndarray, mass: np.ndarray, shapes: np.ndarray
     ) -> list[dict[str, float]]:
-        """Per mode, fractions of the kinetic energy by what moves (bodies, rod planes, rotors)."""
+        """Per mode, fractions of the kinetic energy by what moves (bodies, rod planes, rotors).
+
+        A body's energy is ``1/2 t^T I t`` with ``t`` its twist (LOCAL) in the mode; it
+        counts for the world axis along which its centre of mass moves most. A link
+        block's is ``1/2 e^T M_ee e`` over its own coordinates, a rotor's
+        ``1/2 J_m theta_m^2``.
+        """
         mech, model = self.mech, self.mech.model
         data = mech.data_kin
-        nv, nx = mech.nv, mech.nx
+        nv = mech.nv
+        n_modes = shapes.shape[1]
         pin.computeJointJacobians(model, data, q)
-        names: list[str] = []
-        rows: list[np.ndarray] = []
-        for jid, name in self._bodies:
-            inertia = model.inertias[jid]
-            twist = pin.getJointJacobian(model, data, jid, pin.ReferenceFrame.LOCAL) @ shapes[:nv]
-            energy = 0.5 * np.einsum("ik,ij,jk->k", twist, inertia.matrix(), twist)
-            w, c = twist[3:], inertia.lever
-            lin = data.oMi[jid].rotation @ (
-                twist[:3]
-                + np.array([w[1] * c[2] - w[2] * c[1], w[2] * c[0] - w[0] * c[2],
-                            w[0] * c[1] - w[1] * c[0]])
-            )
-            axis = np.argmax(np.abs(lin), axis=0)
-            for k in range(3):
-                names.append(f"{name} {'xyz'[k]}")
-                rows.append(np.where(axis == k, energy, 0.0))
-        for fl in mech.links:
-            sl = slice(nv + fl.eta.start, nv + fl.eta.stop)
-            n = fl.body.shapes_per_plane
-            etad = shapes[sl]
-            m_ee = mass[sl, sl]
-            name = fl.name.replace("_", " ")
-            blocks = [(f"{name} bending plane 1", slice(0, n)), (f"{name} bending plane 2",
-                                                                 slice(n, 2 * n))]
-            if fl.body.spec.axial_mode:
-                blocks.append((f"{name} axial", slice(2 * n, 2 * n + 1)))
-            for label, cols in blocks:
-                e = etad[cols]
-                names.append(label)
-                rows.append(0.5 * np.einsum("ik,ij,jk->k", e, m_ee[cols, cols], e))
-        for i, act in enumerate(self.actuators):
-            names.append(act.actuator.name.replace("_", " "))
-            rows.append(0.5 * mass[nx + i, nx + i] * shapes[nx + i] ** 2)
-        table = np.array(rows)
+        ref = pin.ReferenceFrame.LOCAL
+        jac = np.array([pin.getJointJacobian(model, data, jid, ref) for jid, _ in self._bodies])
+        twist = (jac.reshape(-1, nv) @ shapes[:nv]).reshape(len(self._bodies), 6, n_modes)
+        energy = 0.5 * np.sum(twist * (self._body_inertia @ twist), axis=1)  # (bodies, modes)
+        rotation = np.array([data.oMi[jid].rotation for jid, _ in self._bodies])
+        lin = (rotation.reshape(-1, 3, 3) @ self._com_velocity) @ twist  # world, at the CoM
+        axis = np.argmax(np.abs(lin), axis=1)  # (bodies, modes)
+        body_rows = np.where(axis[:, None, :] == np.arange(3)[None, :, None],
+                             energy[:, None, :], 0.0).reshape(-1, n_modes)
+        block_rows = 0.5 * self._share_groups @ (shapes * ((self._share_mask * mass) @ shapes))
+        table = np.vstack([body_rows, block_rows])
         table = table / np.maximum(table.sum(axis=0), 1e-300)
+        names = self._share_names
         top = np.argsort(-table, axis=0)[:SHARES_KEPT]
         values = np.take_along_axis(table, top, axis=0).T.tolist()  # plain floats: fast
         return [
             {names[i]: value for i, value in zip(rows, vals, strict=True) if value > 1e-6}
             for rows, vals in zip(top.T.tolist(), values, strict=True)
         ]
+
+
+def _com_velocity_map(lever: np.ndarray) -> np.ndarray:
+    """``(3, 6)``: a twist (linear, angular) at a body's origin -> its CoM velocity ``v + w x c``.
+
+    ``lever``: the CoM ``c`` in the body frame [m].
+    """
+    cx, cy, cz = (float(c) for c in lever)
+    return np.array([[1.0, 0.0, 0.0, 0.0, cz, -cy],
+                     [0.0, 1.0, 0.0, -cz, 0.0, cx],
+                     [0.0, 0.0, 1.0, cy, -cx, 0.0]])
 
 
 def _body_name(model: pin.Model, jid: int) -> str:
