@@ -49,5 +49,39 @@ class BufferedFunction:
         return parts
 
 
+class ColumnsFunction:
+    """A Function of dense matrix inputs and outputs, called on numpy arrays of its columns.
 
-__all__ = ["BufferedFunction"]
+    Each input and output (rows, cols) is held as a C-ordered numpy array (cols, rows)
+    (row ``k`` = column ``k``, the memory layout of CasADi's column-major data), bound to
+    the Function's evaluation buffer once: a call copies the arguments in and returns
+    views of the preallocated outputs, with no DM conversion. Works for any Function,
+    compiled (``external``) ones included.
+    """
+
+    def __init__(self, fun: ca.Function) -> None:
+        for kind, count, sparsity in (("input", fun.n_in(), fun.sparsity_in),
+                                      ("output", fun.n_out(), fun.sparsity_out)):
+            for i in range(count):
+                if not sparsity(i).is_dense():
+                    raise ValueError(f"{fun.name()}: {kind} {i} is not dense")
+        self._args = [np.zeros(fun.size_in(i)[::-1]) for i in range(fun.n_in())]
+        self._results = [np.zeros(fun.size_out(i)[::-1]) for i in range(fun.n_out())]
+        self._buf, self._eval = fun.buffer()
+        for i, a in enumerate(self._args):
+            self._buf.set_arg(i, memoryview(a))
+        for i, r in enumerate(self._results):
+            self._buf.set_res(i, memoryview(r))
+
+    def __call__(self, *columns: ArrayLike) -> list[NDArray[np.float64]]:
+        """Evaluate on the inputs' columns (each (cols, rows)); returns the outputs' columns.
+
+        The returned arrays are the internal buffers: copy them to keep them.
+        """
+        for buffer, value in zip(self._args, columns, strict=True):
+            buffer[...] = np.asarray(value, dtype=float).reshape(buffer.shape)
+        self._eval()
+        return self._results
+
+
+__all__ = ["BufferedFunction", "ColumnsFunction"]

@@ -95,9 +95,10 @@ def test_a_planted_library_never_runs_and_odd_cache_paths_work(tmp_path, monkeyp
     op = cs.operating_point(np.zeros(3))
     coefficients = np.zeros((4 * cs.n_inputs, 3))
     coefficients[:cs.n_inputs, :] = op.u[:, None]
-    expected = np.array(interpreted(op.x, coefficients))
-    np.testing.assert_allclose(np.array(chunk(op.x, coefficients)), expected, rtol=1e-12,
-                               atol=1e-15)
+    inputs = np.tile(op.u[:, None], (1, 3))
+    expected = np.array(interpreted(op.x, coefficients, inputs)[0])
+    np.testing.assert_allclose(np.array(chunk(op.x, coefficients, inputs)[0]), expected,
+                               rtol=1e-12, atol=1e-15)
     (built,) = cache.glob("rk4_chunk_*.so")
     good = built.read_bytes()
     source = tmp_path / "planted.c"
@@ -126,8 +127,8 @@ def test_a_planted_library_never_runs_and_odd_cache_paths_work(tmp_path, monkeyp
         again = fixed_step.rk4_chunk(cs, 2e-4, 3, 2, True, lib.parent)
     assert not marker.exists(), "the planted library was loaded"
     assert rebuilt == [lib] and "does not match the digest" in caplog.text
-    np.testing.assert_allclose(np.array(again(op.x, coefficients)), expected, rtol=1e-12,
-                               atol=1e-15)
+    np.testing.assert_allclose(np.array(again(op.x, coefficients, inputs)[0]), expected,
+                               rtol=1e-12, atol=1e-15)
     assert sorted(p.name for p in lib.parent.iterdir()) == sorted([lib.name,
                                                                    lib.name + ".sha256"])
     assert lib.stat().st_mode & 0o022 == 0

@@ -147,13 +147,27 @@ def rk4_interval(rhs: ca.Function, n_states: int, n_inputs: int, dt: float,
 
 def rk4_chunk(cs, dt: float, n: int, substeps: int, compiled: bool,
               cache: Path) -> ca.Function:
-    """``(x0, C) -> X``: ``n`` intervals (C: (4 n_inputs, n), X: (n_states, n)), maybe compiled."""
+    """``(x0, C, U) -> (X, Y, R)``: ``n`` intervals and their samples, maybe compiled.
+
+    ``C`` (4 n_inputs, n) holds each interval's input coefficients (:func:`rk4_interval`),
+    ``U`` (n_inputs, n) the inputs at the sample ending it; ``X`` (n_states, n) is the
+    state at each interval's end, ``Y`` (n_outputs, n) the outputs there
+    (:attr:`CoupledSystem.outputs <pinflex.coupled.system.CoupledSystem.outputs>`) and
+    ``R`` (1, n) the loop residual [m], so that the samples need no interpreted pass.
+    """
     rhs = ca.Function("coupled_ode", [cs.ode_dict["x"], cs.ode_dict["p"]],
                       [cs.ode_dict["ode"]], {"cse": True})
     step = rk4_interval(rhs, cs.n_states, cs.n_inputs, dt, substeps)
-    x0, c = ca.MX.sym("x0", cs.n_states), ca.MX.sym("c", 4 * cs.n_inputs, n)
-    chunk = ca.Function("rk4_chunk", [x0, c], [step.mapaccum("rk4_chunks", n)(x0, c)],
-                        ["x0", "c"], ["x"])
+    x, c, u = (ca.MX.sym(name, size) for name, size in
+               (("x", cs.n_states), ("c", 4 * cs.n_inputs), ("u", cs.n_inputs)))
+    xf = step(x, c)
+    sample = ca.Function("rk4_sample", [x, c, u],
+                         [xf, cs.outputs(xf, u), cs.loop_residual(xf)])
+    x0 = ca.MX.sym("x0", cs.n_states)
+    coefs, inputs = ca.MX.sym("c", 4 * cs.n_inputs, n), ca.MX.sym("u", cs.n_inputs, n)
+    chunk = ca.Function("rk4_chunk", [x0, coefs, inputs],
+                        sample.mapaccum("rk4_chunks", n)(x0, coefs, inputs),
+                        ["x0", "c", "u"], ["x", "y", "loop_residual"])
     if not compiled:
         return chunk
     compiler = shutil.which("gcc") or shutil.which("cc")

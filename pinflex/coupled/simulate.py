@@ -49,6 +49,7 @@ from typing import Any
 import casadi as ca
 import numpy as np
 
+from pinflex._buffered import ColumnsFunction
 from pinflex._checks import finite_vector
 from pinflex._display import html_table, short_repr
 from pinflex.coupled import compile_cache, fixed_step
@@ -277,16 +278,16 @@ def _held(values: np.ndarray, t) -> tuple[np.ndarray, np.ndarray]:
     return np.tile(values, (n, 1)), np.zeros((n, values.size))
 
 
-_INTEGRATORS: dict[tuple, tuple[CoupledSystem, ca.Function]] = {}
+_INTEGRATORS: dict[tuple, tuple[CoupledSystem, ca.Function | ColumnsFunction]] = {}
 """The last integrator built, with its system (held, so that its id cannot be reused)."""
 
 
-def _cached(key: tuple, cs: CoupledSystem) -> ca.Function | None:
+def _cached(key: tuple, cs: CoupledSystem) -> Any:
     entry = _INTEGRATORS.get(key)
     return entry[1] if entry is not None and entry[0] is cs else None
 
 
-def _remember(key: tuple, cs: CoupledSystem, fun: ca.Function) -> ca.Function:
+def _remember(key: tuple, cs: CoupledSystem, fun: Any) -> Any:
     _INTEGRATORS.clear()
     _INTEGRATORS[key] = (cs, fun)
     return fun
@@ -296,12 +297,13 @@ METHODS = ("bdf", "rk4")
 
 
 def _fixed_step_integrator(cs: CoupledSystem, dt: float, n: int, substeps: int,
-                           jit: bool) -> ca.Function:
+                           jit: bool) -> ColumnsFunction:
     key = ("rk4", id(cs), dt, n, substeps, jit)
     fun = _cached(key, cs)
     if fun is None:
         cache = compile_cache.trusted_cache() if jit else compile_cache.cache_directory()
-        fun = _remember(key, cs, fixed_step.rk4_chunk(cs, dt, n, substeps, jit, cache))
+        fun = _remember(key, cs, ColumnsFunction(
+            fixed_step.rk4_chunk(cs, dt, n, substeps, jit, cache)))
     return fun
 
 
@@ -493,6 +495,12 @@ def simulate(
     x = op.x.copy()
     xs = np.empty((n_total + 1, cs.n_states))
     xs[0] = x
+    fixed = method == "rk4"  # the compiled chunk also returns the samples' outputs
+    if fixed:
+        y = np.empty((n_total + 1, len(cs.output_names)))
+        resid = np.empty(n_total + 1)
+        y[0] = np.array(cs.outputs(x, u_samples[0])).ravel()
+        resid[0] = float(cs.loop_residual(x))
     done = 0
     while done < n_total:
         n = min(n_chunk, n_total - done)
@@ -500,8 +508,12 @@ def simulate(
         block = coef[done:done + n_chunk]  # (n_chunk, n_u, 4)
         params = block.transpose(0, 2, 1).reshape(n_chunk, 4 * n_u).T  # column k: interval k
         try:
-            if method == "rk4":
-                xf = np.array(integ(x, params))[:, :n]
+            if fixed:  # columns: samples (the chunk's C-ordered buffers)
+                xf_cols, yf, rf = integ(x, block.transpose(0, 2, 1),
+                                        u_samples[done + 1:done + 1 + n_chunk])
+                xf = xf_cols[:n].T
+                y[done + 1:done + n + 1] = yf[:n]
+                resid[done + 1:done + n + 1] = rf[:n, 0]
             else:
                 xdd, lam = cs.accelerations(x, u_samples[done])
                 res = integ(x0=x, z0=np.concatenate([xdd, lam]), p=params.ravel(order="F"))
@@ -520,8 +532,9 @@ def simulate(
     wall = time.perf_counter() - start
     t_arr = knots[: n_total + 1]
     u_arr = u_samples[: n_total + 1]
-    y = np.array(cs.outputs.map(t_arr.size)(xs.T, u_arr.T)).T
-    resid = np.array(cs.loop_residual.map(t_arr.size)(xs.T)).ravel()
+    if not fixed:
+        y = np.array(cs.outputs.map(t_arr.size)(xs.T, u_arr.T)).T
+        resid = np.array(cs.loop_residual.map(t_arr.size)(xs.T)).ravel()
     log.info("simulated %.4g s in %.4g s (real-time factor %.3g)", duration, wall,
              duration / wall if wall else math.inf)
     return SimulationResult(cs, t_arr, xs, y, resid, wall, method, rk4_step)
