@@ -97,8 +97,8 @@ def test_a_planted_library_never_runs_and_odd_cache_paths_work(tmp_path, monkeyp
     coefficients[:cs.n_inputs, :] = op.u[:, None]
     inputs = np.tile(op.u[:, None], (1, 3))
     expected = np.array(interpreted(op.x, coefficients, inputs)[0])
-    np.testing.assert_allclose(np.array(chunk(op.x, coefficients, inputs)[0]), expected,
-                               rtol=1e-12, atol=1e-15)
+    # no fused multiply-adds: the C code rounds as the virtual machine does, to the bit
+    np.testing.assert_array_equal(np.array(chunk(op.x, coefficients, inputs)[0]), expected)
     (built,) = cache.glob("rk4_chunk_*.so")
     good = built.read_bytes()
     source = tmp_path / "planted.c"
@@ -115,7 +115,7 @@ def test_a_planted_library_never_runs_and_odd_cache_paths_work(tmp_path, monkeyp
 
     rebuilt = []
 
-    def rebuild(chunk_fn, compiler_path, path):  # as _compile, without the compile time
+    def rebuild(chunk_fn, compiler_path, path, flags):  # as _compile, without the compile time
         rebuilt.append(path)
         path.write_bytes(good)
         compile_cache.record(path)
@@ -136,3 +136,16 @@ def test_a_planted_library_never_runs_and_odd_cache_paths_work(tmp_path, monkeyp
     monkeypatch.setattr(compile_cache, "verified", lambda path: path.exists())
     fixed_step.rk4_chunk(cs, 2e-4, 3, 2, True, plant(tmp_path / "third").parent)
     assert marker.read_text() == "PLANTED_CODE_RAN"
+
+
+def test_native_flags_need_a_compiler_that_describes_its_target(tmp_path):
+    """gcc: this machine's instruction set, no FMA contraction; anything else: portable flags."""
+    compiler = shutil.which("gcc")
+    assert compiler is not None
+    flags, target = fixed_step.compile_flags(compiler)
+    assert flags == (*fixed_step.C_FLAGS, *fixed_step.NATIVE_FLAGS) and "-march=" in target
+    silent = tmp_path / "silent-cc"
+    silent.write_text("#!/bin/sh\nexit 1\n")
+    silent.chmod(0o700)
+    assert fixed_step.compile_flags(str(silent)) == (fixed_step.C_FLAGS, "")
+    assert fixed_step.compile_flags(str(tmp_path / "no-such-cc")) == (fixed_step.C_FLAGS, "")

@@ -6,6 +6,7 @@ import casadi as ca
 import numpy as np
 import pytest
 
+from pinflex._rk4 import rk4_step
 from pinflex.coupled import fixed_step
 from pinflex.cli.main import main
 from pinflex.coupled.system import CoupledSystem
@@ -118,6 +119,43 @@ def test_substeps_rule_and_errors():
         fixed_step.substeps_for(rho, dt, max_step=-1.0)
 
 
+def test_rule_resolves_the_output_band_and_keeps_the_rest_stable():
+    """Modes under the output's Nyquist rate get omega h <= 0.6, faster ones rho h <= 1.0."""
+    resolved, rho, dt = 2 * math.pi * 2470.0, 2 * math.pi * 3590.0, 2e-4  # flexible arms
+    n = fixed_step.substeps_for(rho, dt, resolved=resolved)
+    h = dt / n
+    assert n == 6 and resolved * h <= fixed_step.MAX_OMEGA_H < resolved * dt / (n - 1)
+    assert rho * h <= fixed_step.MAX_UNRESOLVED_OMEGA_H
+    assert fixed_step.substeps_for(rho, dt) == 8  # every mode to 0.1 %: the old rule
+    # the stability bound governs when the fast mode is far above the resolved band
+    n = fixed_step.substeps_for(20 * resolved, dt, resolved=resolved)
+    assert 20 * resolved * dt / n <= fixed_step.MAX_UNRESOLVED_OMEGA_H < 20 * resolved * dt / (
+        n - 1)
+    with pytest.raises(ConfigError, match="resolved rate"):
+        fixed_step.substeps_for(rho, dt, resolved=float("nan"))
+
+
+def test_rk4_amplification_is_what_the_step_does():
+    """R(i omega h) in closed form against RK4 run on an oscillator; the stated error bounds."""
+    omega, h, steps = 2 * math.pi * 3590.0, 1.0 / (2 * math.pi * 3590.0), 50  # omega h = 1
+
+    def slope(_tau, x):
+        return np.array([x[1], -omega**2 * x[0]])
+
+    x = np.array([1.0, 0.0])
+    for _ in range(steps):
+        x = rk4_step(slope, x, h)
+    # z = x + i v / omega obeys z' = -i omega z: each step multiplies it by conj R(i omega h)
+    phasor = np.conj(fixed_step.rk4_amplification(1j * omega * h)) ** steps
+    np.testing.assert_allclose([x[0], x[1] / omega], [phasor.real, phasor.imag], rtol=0,
+                               atol=1e-13)
+    assert abs(phasor) < 0.8  # 50 steps at omega h = 1 damp it (0.61 % per radian)
+    for omega_h in np.linspace(0.05, fixed_step.MAX_UNRESOLVED_OMEGA_H, 40):
+        r = fixed_step.rk4_amplification(1j * omega_h)
+        assert -5.6e-3 <= np.angle(r) / omega_h - 1.0 < 0.0  # at most 0.56 % low
+        assert 0.0 < -math.log(abs(r)) / omega_h <= 6.2e-3  # numerical damping ratio
+
+
 def test_spectral_radius_is_the_fastest_rod_mode(stabilised):
     rho = fixed_step.spectral_radius(stabilised, stabilised.operating_point(np.zeros(3)))
     assert 2 * math.pi * 850.0 < rho < 2 * math.pi * 900.0  # second rod bending, ~874 Hz
@@ -165,7 +203,8 @@ def test_compiled_chunk_equals_the_vm_and_is_cached(stabilised, cycle, tmp_path,
     vm = simulate(cs, 0.004, op, cmd, method="rk4")
     compiled = simulate(cs, 0.004, op, cmd, method="rk4", jit=True)
     assert len(list(tmp_path.glob("rk4_chunk_*.so"))) == 1
-    assert np.allclose(compiled.x, vm.x, rtol=1e-12, atol=1e-15)
+    np.testing.assert_array_equal(compiled.x, vm.x)  # no FMA contraction: the same roundings
+    np.testing.assert_array_equal(compiled.y, vm.y)
 
 
 def test_bad_method_options_are_config_errors(stabilised):

@@ -204,3 +204,28 @@ def test_free_fall_conserves_energy_and_keeps_the_loops_closed() -> None:
     assert drift < 1e-9  # measured 7e-10
     arm = next(fl for fl in mech.links if fl.name == "arm_1")
     assert np.max(np.abs(state[2][arm.eta])) > 1e-8  # the arms bend (a free fall loads them little)
+
+
+def test_rk4_resolves_the_output_band_and_the_free_vibration_holds() -> None:
+    """The arms' second shapes lie above the output's Nyquist rate: RK4 keeps them stable only.
+
+    The step then comes from the fastest resolved mode (6 steps per 0.2 ms sample, not the
+    8 that every mode to 0.1 % needs); the platform's free vibration still has the linear
+    model's frequency to 0.1 % and the loops stay closed.
+    """
+    import math
+
+    from pinflex.coupled import fixed_step
+    from pinflex.coupled.free_vibration import free_vibration
+    from pinflex.coupled.system import CoupledSystem
+
+    cs = CoupledSystem(RotaryDelta(FLEXIBLE), "position", baumgarte_rate=500.0)
+    op = cs.operating_point(np.array(POSES[0]))
+    nyquist = math.pi * 5000.0
+    rates = fixed_step.step_rates(cs, op, nyquist=nyquist)
+    assert rates.resolved < nyquist < rates.spectral_radius
+    assert fixed_step.substeps_for(rates.spectral_radius, 2e-4, resolved=rates.resolved) == 6
+    fv = free_vibration(cs, op, duration=0.02, method="rk4")
+    assert fv.result.rk4_step == pytest.approx(2e-4 / 6)
+    assert abs(fv.simulated_hz / fv.linear_hz - 1.0) <= 1e-3
+    assert float(np.max(fv.result.loop_residual)) <= 1e-9

@@ -17,11 +17,18 @@ amplitude loss of 3.1e-4 per step there: a numerical damping ratio
 ``-ln|R| / (omega h)`` ~ ``(omega h)^5 / 144``, 5e-4 on the fastest mode (the
 rods' own is 5e-3) and 5e-5 on the 595 Hz platform mode of the reference robot.
 :func:`substeps_for` therefore picks the smallest number of substeps with
-``rho h <= MAX_OMEGA_H`` = 0.6, ``rho`` the spectral radius of the linearization
-at the initial state (and at least the Baumgarte rate): *every* mode of the
-linear model keeps its frequency to 0.1 %. The step of the start pose is kept
-for the whole run: the fastest modes are local rod modes (for the reference
-robot 874.3 Hz at home, 875.3 Hz at (0, 60, 0) mm).
+``|lambda| h <= MAX_OMEGA_H`` = 0.6 for every eigenvalue the output resolves
+(``|lambda|`` up to the Nyquist rate ``pi * sample_rate_hz`` of the output, and at
+least the Baumgarte rate): each of those modes keeps its frequency to 0.1 %. Modes
+faster than the output can show (the flexible arms' second shapes, ~3.6 kHz, under
+the 2.5 kHz Nyquist frequency of 5 kHz samples) only need the step to be stable:
+``rho h <= MAX_UNRESOLVED_OMEGA_H`` = 1.0 (``rho`` the spectral radius), where RK4
+is stable (the limit on the imaginary axis is ``2 sqrt 2``), their frequency at most
+0.56 % low and their numerical damping ratio at most 0.61 % (:func:`rk4_amplification`
+gives both for any mode). For the Delta kinds with rigid arms every mode is resolved
+and the rule is the 0.6 of every mode. The linearization is the one at the initial
+state; the step of the start pose is kept for the whole run: the fastest modes are
+local rod modes (for the reference robot 874.3 Hz at home, 875.3 Hz at (0, 60, 0) mm).
 
 **Inputs** are the same cubic Hermite polynomials per output interval as the
 IDAS path: each interval's four coefficient columns are an input of the step,
@@ -29,7 +36,8 @@ so no lookup is needed.
 
 **Compilation.** One interval (all its substeps) is an MX Function calling the
 SX right-hand side; ``mapaccum`` chains :data:`~pinflex.coupled.simulate.CHUNK_INTERVALS`
-of them, and the chunk is generated as C, compiled by ``gcc`` (-O1, ~15 s once)
+of them, and the chunk is generated as C, compiled by ``gcc`` (-O1 for this machine's
+instruction set, :func:`compile_flags`; ~15 s once)
 and cached by content hash in the compile cache (:mod:`pinflex.coupled.compile_cache`:
 loaded only when the folder and the file are this user's own and the digest matches).
 Without a C compiler (or with ``compiled=False``) the CasADi virtual machine
@@ -38,6 +46,7 @@ evaluates the same Function, ~10x slower.
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import logging
 import math
@@ -45,6 +54,7 @@ import os
 import shutil
 import subprocess
 import tempfile
+from dataclasses import dataclass
 from pathlib import Path
 
 import casadi as ca
@@ -58,7 +68,11 @@ from pinflex.exceptions import ConfigError, SimulationError
 log = logging.getLogger(__name__)
 
 MAX_OMEGA_H = 0.6
-"""Largest ``rho h`` (spectral radius times step): RK4 frequency error <= 9.5e-4 on every mode."""
+"""Largest ``|lambda| h`` of a resolved mode: RK4 frequency error <= 9.5e-4 on each."""
+
+MAX_UNRESOLVED_OMEGA_H = 1.0
+"""Largest ``rho h`` (spectral radius times step): stable, and every mode faster than the
+output resolves keeps its frequency to 0.56 % with a numerical damping ratio <= 0.61 %."""
 
 RK4_STABILITY_LIMIT = 2.0 * math.sqrt(2.0)
 """RK4 is stable on the imaginary axis up to ``omega h = 2 sqrt 2``."""
@@ -68,7 +82,53 @@ MAX_SUBSTEPS = 200
 reference robot needs 2 at 5 kHz; more means minutes of building and running)."""
 
 C_FLAGS = ("-O1", "-fPIC", "-shared")
-"""gcc flags of the compiled chunk (-O1: within 10 % of -O3 here, several times faster to build)."""
+"""Portable compiler flags of the compiled chunk (-O1: -O3 runs 1.5 % fewer instructions
+on the rotary Delta's chunk and takes about twice as long to build)."""
+
+NATIVE_FLAGS = ("-march=native", "-ffp-contract=off")
+"""Added when the compiler can describe its native target: this machine's instruction set
+(23 % fewer instructions on the rotary Delta's chunk, callgrind), without fused
+multiply-adds, so that every operation rounds as in CasADi's virtual machine (the same
+results to the bit). The target's description is part of the cache key."""
+
+
+def rk4_amplification(omega_h: complex) -> complex:
+    """RK4's amplification ``R(z) = 1 + z + z^2/2 + z^3/6 + z^4/24`` of one step, ``z = lambda h``.
+
+    On a mode ``lambda = i omega`` one step multiplies it by ``R(i omega h)``: its frequency
+    becomes ``arg R / h`` and its numerical damping ratio is ``-ln|R| / (omega h)``.
+    """
+    z = complex(omega_h)
+    return 1.0 + z * (1.0 + z * (0.5 + z * (1.0 / 6.0 + z / 24.0)))
+
+
+@dataclass(frozen=True)
+class StepRates:
+    """The rates [1/s] the RK4 step is chosen from (:func:`step_rates`)."""
+
+    spectral_radius: float  # the largest |eigenvalue| (at least the Baumgarte rate)
+    resolved: float  # the largest |eigenvalue| of the modes the output resolves
+
+
+def step_rates(cs, op, linear=None, nyquist: float = math.inf) -> StepRates:
+    """The spectral radius and the fastest resolved rate of the linearization at ``op``.
+
+    Args:
+        cs: the coupled system.
+        op: the operating point.
+        linear: its linearization, if already built.
+        nyquist: the fastest rate the output resolves, ``pi * sample_rate`` [1/s]
+            (infinite: every mode is resolved).
+
+    Both are at least the Baumgarte rate ``cs.baumgarte_rate`` (the closure drift decays
+    at it and is resolved).
+    """
+    lm = coupled_linear_model(cs, op=op) if linear is None else linear
+    rates = np.abs(np.linalg.eigvals(lm.A)) if lm.A.size else np.zeros(0)
+    floor = float(cs.baumgarte_rate)
+    resolved = rates[rates <= nyquist]
+    return StepRates(max(float(np.max(rates, initial=0.0)), floor),
+                     max(float(np.max(resolved, initial=0.0)), floor))
 
 
 def spectral_radius(cs, op, linear=None) -> float:
@@ -76,27 +136,37 @@ def spectral_radius(cs, op, linear=None) -> float:
 
     ``linear``: that linearization, if already built.
     """
-    lm = coupled_linear_model(cs, op=op) if linear is None else linear
-    rho = float(np.max(np.abs(np.linalg.eigvals(lm.A)))) if lm.A.size else 0.0
-    return max(rho, cs.baumgarte_rate)
+    return step_rates(cs, op, linear).spectral_radius
 
 
-def substeps_for(rho: float, dt: float, max_step: float | None = None) -> int:
-    """RK4 substeps per output interval ``dt`` [s] so that ``rho h <= MAX_OMEGA_H``.
+def substeps_for(rho: float, dt: float, max_step: float | None = None,
+                 resolved: float | None = None) -> int:
+    """RK4 substeps per output interval ``dt`` [s]: the step rule of the module docstring.
+
+    ``resolved h <= MAX_OMEGA_H`` and ``rho h <= MAX_UNRESOLVED_OMEGA_H``.
 
     Args:
         rho: spectral radius of the linearization [1/s].
         dt: output interval [s].
         max_step: an upper bound on the step [s] set by the user (None: none).
+        resolved: the largest |eigenvalue| of the modes that must keep their frequency
+            to 0.1 % [1/s] (None: ``rho``, every mode).
 
     Raises:
         ConfigError: ``max_step`` is not positive, or too large for RK4 to be stable, or
             the step needs more than :data:`MAX_SUBSTEPS` steps per output interval.
     """
-    if not (math.isfinite(rho) and rho >= 0.0):
-        raise ConfigError(f"the linearization's spectral radius is {rho!r} 1/s: RK4 cannot "
-                          "choose a stable step; use method bdf", key="method")
-    h_max = MAX_OMEGA_H / rho if rho > 0 else dt
+    resolved = rho if resolved is None else resolved
+    for name, rate in (("spectral radius", rho), ("resolved rate", resolved)):
+        if not (math.isfinite(rate) and rate >= 0.0):
+            raise ConfigError(f"the linearization's {name} is {rate!r} 1/s: RK4 cannot "
+                              "choose a stable step; use method bdf", key="method")
+    bounds = [dt]
+    if resolved > 0:
+        bounds.append(MAX_OMEGA_H / resolved)
+    if rho > 0:
+        bounds.append(MAX_UNRESOLVED_OMEGA_H / rho)
+    h_max = min(bounds)
     if max_step is not None:
         if not (math.isfinite(max_step) and max_step > 0.0):
             raise ConfigError(f"max_step = {max_step!r}: must be a positive number [s]",
@@ -105,12 +175,13 @@ def substeps_for(rho: float, dt: float, max_step: float | None = None) -> int:
             raise ConfigError(
                 f"max_step = {max_step!r} s: RK4 is unstable above {RK4_STABILITY_LIMIT / rho:.3g}"
                 f" s for this robot (fastest mode {rho / (2 * math.pi):.1f} Hz); the default "
-                f"{h_max:.3g} s keeps every mode's frequency to 0.1 %", key="max_step")
+                f"{h_max:.3g} s keeps every resolved mode's frequency to 0.1 %", key="max_step")
         h_max = max_step
     substeps = max(1, math.ceil(dt / h_max - 1e-9))
     if substeps > MAX_SUBSTEPS:
         why = ("max_step" if max_step is not None
-               else f"the fastest mode of the linearization, {rho / (2 * math.pi):.4g} Hz")
+               else f"the fastest modes of the linearization ({resolved / (2 * math.pi):.4g} Hz "
+                    f"resolved, {rho / (2 * math.pi):.4g} Hz in all)")
         raise ConfigError(
             f"RK4 would need {substeps} steps of {h_max:.3g} s (set by {why}) per output "
             f"interval of {dt:.3g} s, more than the {MAX_SUBSTEPS} it unrolls: raise the "
@@ -174,21 +245,42 @@ def rk4_chunk(cs, dt: float, n: int, substeps: int, compiled: bool,
     if compiler is None:
         log.warning("no C compiler found: the fixed-step integrator runs in CasADi's VM")
         return chunk
+    flags, target = compile_flags(compiler)
     digest = hashlib.sha256()
-    for part in (chunk.serialize(), ca.__version__, " ".join(C_FLAGS)):
+    for part in (chunk.serialize(), ca.__version__, " ".join(flags), target):
         digest.update(str(part).encode())
     path = cache / f"rk4_chunk_{digest.hexdigest()[:24]}.so"
     if not compile_cache.verified(path):  # missing, foreign or altered: never loaded
-        _compile(chunk, compiler, path)
+        _compile(chunk, compiler, path, flags)
     try:
         return ca.external("rk4_chunk", str(path))
     except RuntimeError as exc:  # a damaged cache entry (it passed the digest: our own)
         log.warning("cached integrator %s unreadable (%s); compiling again", path, exc)
-        _compile(chunk, compiler, path)
+        _compile(chunk, compiler, path, flags)
         return ca.external("rk4_chunk", str(path))
 
 
-def _compile(chunk: ca.Function, compiler: str, path: Path) -> None:
+@functools.lru_cache(maxsize=4)
+def compile_flags(compiler: str) -> tuple[tuple[str, ...], str]:
+    """The flags for ``compiler`` and the description of the target they build for.
+
+    With a compiler that describes its native target (``-march=native -Q --help=target``,
+    gcc), :data:`C_FLAGS` plus :data:`NATIVE_FLAGS` and that description (it names
+    the instruction-set extensions, so a cache shared by different machines keeps one
+    library per instruction set); otherwise the portable :data:`C_FLAGS` and ``""``.
+    """
+    try:
+        proc = subprocess.run([compiler, *NATIVE_FLAGS, "-Q", "--help=target"],
+                              capture_output=True, text=True, check=False, timeout=60)
+    except (OSError, subprocess.SubprocessError):
+        return C_FLAGS, ""
+    if proc.returncode != 0 or "-march=" not in proc.stdout:
+        return C_FLAGS, ""
+    return (*C_FLAGS, *NATIVE_FLAGS), proc.stdout
+
+
+def _compile(chunk: ca.Function, compiler: str, path: Path,
+             flags: tuple[str, ...] = C_FLAGS) -> None:
     """Generate C for ``chunk`` and build ``path`` atomically (a temporary name, then rename)."""
     log.info("compiling the fixed-step integrator to C (once; cached in %s)", path.parent)
     with tempfile.TemporaryDirectory(dir=path.parent) as tmp:
@@ -197,7 +289,7 @@ def _compile(chunk: ca.Function, compiler: str, path: Path) -> None:
         gen.add(chunk)
         gen.generate(tmp + os.sep)
         lib = Path(tmp) / path.name
-        proc = subprocess.run([compiler, *C_FLAGS, str(source), "-o", str(lib), "-lm"],
+        proc = subprocess.run([compiler, *flags, str(source), "-o", str(lib), "-lm"],
                               capture_output=True, text=True, check=False)  # no shell
         if proc.returncode != 0:
             raise SimulationError(f"compiling the integrator failed: {proc.stderr[-2000:]}")
@@ -206,4 +298,5 @@ def _compile(chunk: ca.Function, compiler: str, path: Path) -> None:
         compile_cache.record(path)
 
 
-__all__ = ["MAX_OMEGA_H", "rk4_chunk", "rk4_interval", "spectral_radius", "substeps_for"]
+__all__ = ["MAX_OMEGA_H", "MAX_UNRESOLVED_OMEGA_H", "StepRates", "rk4_amplification", "rk4_chunk",
+           "rk4_interval", "spectral_radius", "step_rates", "substeps_for"]

@@ -29,8 +29,9 @@ rotary Delta), ``motor_speed`` [rad/s],
 Two integrators (``method``): IDAS on the index-1 DAE (error-controlled,
 for stiff robot files), and the fixed-step explicit RK4 of
 :mod:`pinflex.coupled.fixed_step` on the explicit ODE, its step set from the fastest
-mode of the linearization so that every mode keeps its frequency to 0.1 %
-(the real-time path once compiled).
+mode of the linearization so that every mode the output resolves keeps its frequency
+to 0.1 % and faster ones stay stable, their error stated in that module (the
+real-time path once compiled).
 """
 
 from __future__ import annotations
@@ -415,7 +416,8 @@ def simulate(
         progress: called as ``progress(t_done, duration)`` after each chunk.
         method: ``"bdf"`` (IDAS on the DAE, error-controlled by ``rtol``/``atol``) or
             ``"rk4"`` (fixed-step explicit, :mod:`pinflex.coupled.fixed_step`: every linear mode's
-            frequency to 0.1 %, compiled to C when ``jit``; ``rtol``/``atol`` unused).
+            frequency to 0.1 % up to the output's Nyquist frequency, compiled to C when
+            ``jit``; ``rtol``/``atol`` unused).
         max_step: RK4 only: an upper bound on the step [s] (default: from the fastest mode).
         allow_unstable: simulate even when the linearization at ``op`` has a growing
             eigenvalue (the result then shows the divergence, or the voltage limit).
@@ -459,8 +461,8 @@ def simulate(
                  allow_unstable, "allow_unstable (--allow-unstable)")
     rk4_step = None
     if method == "rk4":
-        substeps = fixed_step.substeps_for(fixed_step.spectral_radius(cs, op, linear), dt,
-                                           max_step)
+        rates = fixed_step.step_rates(cs, op, linear, nyquist=math.pi / dt)
+        substeps = fixed_step.substeps_for(rates.spectral_radius, dt, max_step, rates.resolved)
         rk4_step = dt / substeps
         integ = _fixed_step_integrator(cs, dt, n_chunk, substeps, jit)
         log.info("RK4: %d steps of %.4g s per output interval", substeps, dt / substeps)
