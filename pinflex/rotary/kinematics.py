@@ -53,29 +53,52 @@ class RotaryDeltaKinematics:
         Raises:
             UnreachablePoseError: naming the first chain whose arm and rods cannot reach.
         """
-        return self.inverse_path(as_point(pose, "pose")[None, :])[0]
+        pose = as_point(pose, "pose")
+        g, u = self.params.geometry, self.params.radial_units
+        la, lb = g.arm_length, g.rod_length
+        out = np.empty(3)
+        for i in range(3):
+            e = pose + (g.platform_radius - g.base_radius) * u[i]
+            e_u, e_z = float(e @ u[i]), float(e[2])
+            rho = math.hypot(e_u, e_z)
+            k = (float(e @ e) + la**2 - lb**2) / (2.0 * la)
+            if rho <= 0.0 or abs(k) > rho * (1.0 - SINGULAR_MARGIN):
+                raise UnreachablePoseError(
+                    f"pose {_fmt(pose)} is outside the workspace: the arm and rods of chain "
+                    f"{i + 1} cannot reach (its platform joints lie "
+                    f"{math.sqrt(float(e @ e)):.6g} m from its motor axis' centre, arm "
+                    f"{la:.6g} m, rods {lb:.6g} m)",
+                    chain=i + 1,
+                )  # fmt: skip
+            delta, half = math.atan2(e_z, e_u), math.acos(k / rho)
+            roots = (-delta + half, -delta - half)
+            theta = max(roots, key=lambda t: abs(g.base_radius + la * math.cos(t)))
+            out[i] = math.remainder(theta, 2.0 * math.pi)
+        return out
 
     def inverse_path(self, poses: np.ndarray) -> np.ndarray:
         """Arm angles [rad], shape (n, 3), for platform positions ``poses`` (n, 3) [m].
 
-        The closed form of :meth:`inverse`, evaluated for all samples at once.
+        Vectorised :meth:`inverse` (the same closed form, all samples at once: a
+        trajectory's references without a Python loop; equal to it to round-off).
 
         Raises:
             UnreachablePoseError: a non-finite sample, or naming the first sample and chain
                 whose arm and rods cannot reach.
         """
         poses = np.asarray(poses, dtype=float).reshape(-1, 3)
-        finite = np.all(np.isfinite(poses), axis=1)
-        if not np.all(finite):
-            as_point(poses[int(np.argmin(finite))], "pose")  # raises, naming the sample
+        if not np.isfinite(poses).all():
+            bad = int(np.argmin(np.isfinite(poses).all(axis=1)))
+            as_point(poses[bad], "pose")  # raises, naming the sample
         g, u = self.params.geometry, self.params.radial_units
         la, lb = g.arm_length, g.rod_length
-        e = poses[:, None, :] + (g.platform_radius - g.base_radius) * u[None]  # (n, 3, 3)
-        e_u, e_z = np.sum(e * u[None], axis=2), e[..., 2]
+        e = poses[:, None, :] + (g.platform_radius - g.base_radius) * u  # (n, 3, 3)
+        e_u, e_z = np.einsum("nik,ik->ni", e, u), e[..., 2]
         rho = np.hypot(e_u, e_z)
-        k = (np.sum(e * e, axis=2) + la**2 - lb**2) / (2.0 * la)
-        out_of_reach = (rho <= 0.0) | (np.abs(k) > rho * (1.0 - SINGULAR_MARGIN))
-        if np.any(out_of_reach):
+        k = (np.einsum("nik,nik->ni", e, e) + (la**2 - lb**2)) / (2.0 * la)
+        out_of_reach = np.abs(k) > rho * (1.0 - SINGULAR_MARGIN)
+        out_of_reach |= rho <= 0.0
+        if out_of_reach.any():
             n, i = (int(j) for j in np.argwhere(out_of_reach)[0])
             raise UnreachablePoseError(
                 f"pose {_fmt(poses[n])} is outside the workspace: the arm and rods of chain "
@@ -85,13 +108,13 @@ class RotaryDeltaKinematics:
                 chain=i + 1,
             )  # fmt: skip
         delta, half = np.arctan2(e_z, e_u), np.arccos(k / rho)
-        first, second = -delta + half, -delta - half
-        farther = np.abs(g.base_radius + la * np.cos(first)) >= np.abs(
-            g.base_radius + la * np.cos(second))
-        theta = np.where(farther, first, second)  # in [-2 pi, 2 pi]
+        roots = np.stack((half - delta, -delta - half))  # (2, n, 3)
+        reach = np.abs(g.base_radius + la * np.cos(roots))
+        theta = np.where(reach[0] >= reach[1], roots[0], roots[1])  # in [-2 pi, 2 pi]
         # theta -/+ 2 pi is exact there (Sterbenz): math.remainder(theta, 2 pi) to the bit
-        return np.where(np.abs(theta) > math.pi, theta - np.copysign(2.0 * math.pi, theta),
-                        theta)
+        wrap = np.abs(theta) > math.pi
+        theta[wrap] -= np.copysign(2.0 * math.pi, theta[wrap])
+        return theta
 
     def chords(self, pose: np.ndarray, arms: np.ndarray | None = None) -> np.ndarray:
         """Unit rod directions B_i -> P_i, shape (3, 3), one per row."""
