@@ -69,9 +69,9 @@ class ColumnsFunction:
         self._results = [np.zeros(fun.size_out(i)[::-1]) for i in range(fun.n_out())]
         self._buf, self._eval = fun.buffer()
         for i, a in enumerate(self._args):
-            self._buf.set_arg(i, memoryview(a))
+            self._buf.set_arg(i, a.data)
         for i, r in enumerate(self._results):
-            self._buf.set_res(i, memoryview(r))
+            self._buf.set_res(i, r.data)
 
     def __call__(self, *columns: ArrayLike) -> list[NDArray[np.float64]]:
         """Evaluate on the inputs' columns (each (cols, rows)); returns the outputs' columns.

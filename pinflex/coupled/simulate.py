@@ -461,10 +461,10 @@ def simulate(
                  allow_unstable, "allow_unstable (--allow-unstable)")
     rk4_step = None
     if method == "rk4":
-        rates = fixed_step.step_rates(cs, op, linear, nyquist=math.pi / dt)
-        substeps = fixed_step.substeps_for(rates.spectral_radius, dt, max_step, rates.resolved)
+        speeds = fixed_step.step_rates(cs, op, linear, nyquist=math.pi / dt)
+        substeps = fixed_step.substeps_for(speeds.spectral_radius, dt, max_step, speeds.resolved)
         rk4_step = dt / substeps
-        integ = _fixed_step_integrator(cs, dt, n_chunk, substeps, jit)
+        integ: Any = _fixed_step_integrator(cs, dt, n_chunk, substeps, jit)
         log.info("RK4: %d steps of %.4g s per output interval", substeps, dt / substeps)
     else:
         integ = _integrator(cs, dt, n_chunk, rtol, atol, jit)
