@@ -101,6 +101,26 @@ def test_unreachable_pose_names_the_chain() -> None:
         KIN.inverse((0.0, 0.9, -0.5))
 
 
+def test_inverse_along_a_path_is_the_pose_by_pose_inverse() -> None:
+    """The vectorized closed form of a trajectory equals the pose-by-pose one, wrap included."""
+    rng = np.random.default_rng(3)
+    poses = np.array(POSES[0]) + rng.uniform(-0.12, 0.12, (400, 3))
+    path = KIN.inverse_path(poses)
+    # the scalar closed form (math functions, math.remainder): the same angles to round-off
+    np.testing.assert_allclose(path, np.array([KIN.inverse(p) for p in poses]), rtol=0.0,
+                               atol=1e-15)
+    assert np.all(np.abs(path) <= math.pi)
+    for arms, pose in zip(path[::40], poses[::40], strict=True):
+        assert np.linalg.norm(KIN.forward(arms) - pose) < TOL_M
+    bad = poses[:5].copy()
+    bad[3] = (0.0, 0.9, -0.5)
+    with pytest.raises(UnreachablePoseError, match=r"pose \(0, 0\.9, -0\.5\).*chain 1"):
+        KIN.inverse_path(bad)
+    bad[3] = (0.0, np.nan, -0.5)
+    with pytest.raises(UnreachablePoseError, match="finite"):
+        KIN.inverse_path(bad)
+
+
 def test_jacobian_against_central_differences() -> None:
     for pose in POSES:
         h = 1e-6
