@@ -43,7 +43,7 @@ class HandLoop:
 
     @property
     def nl(self) -> float:
-        """n l [m/rad]."""
+        """Gear ratio times transmission, n l [m/rad]."""
         return self.params.drive.gear_ratio * self.params.drive.transmission
 
     def response(self, freqs_hz: np.ndarray, source: str, output: str) -> np.ndarray:

@@ -7,6 +7,7 @@ import math
 import numpy as np
 import pytest
 
+from pinflex.exceptions import ConfigError
 from pinflex.flexible.beam import (
     BeamModes,
     Boundary,
@@ -15,7 +16,6 @@ from pinflex.flexible.beam import (
     Tube,
     characteristic_roots,
 )
-from pinflex.exceptions import ConfigError
 
 ROOT_RTOL = 1e-8  # the tabulated roots carry 16 significant digits
 ORTHO_TOL = 1e-10  # Gauss quadrature of the products: rounding only

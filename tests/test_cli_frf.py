@@ -14,7 +14,6 @@ from servo_hand import PAPER_KPP_SET, PAPER_VELOCITY_SETS, hand_loop, paper_para
 
 from pinflex.cli import main as cli_main
 from pinflex.coupled.linearization import frf_linear_model
-from pinflex.linear.model import LinearModel
 from pinflex.params import DeltaParameters
 
 DONE_MAG_REL = 0.005

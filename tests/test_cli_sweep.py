@@ -9,8 +9,8 @@ import pyarrow.parquet as pq
 import pytest
 
 from pinflex.delta.robot import Delta
-from pinflex.sweep.montecarlo import draw_parameters
 from pinflex.params import DeltaParameters
+from pinflex.sweep.montecarlo import draw_parameters
 
 
 def test_montecarlo_command_writes_the_seeded_draws(cli, tmp_path):

@@ -11,10 +11,10 @@ import numpy as np
 import pytest
 
 from pinflex.cli import main as cli_main
-from pinflex.servo.codegen import generate_servo_code, servo_functions
-from pinflex.servo.control import Series, VelocityPI
 from pinflex.exceptions import ConfigError
 from pinflex.params import DeltaParameters
+from pinflex.servo.codegen import generate_servo_code, servo_functions
+from pinflex.servo.control import Series, VelocityPI
 
 C_REL = 1e-12
 """Compiled C vs CasADi's virtual machine [relative]: the same operations, both in double

@@ -8,6 +8,9 @@ import pytest
 from numpy.polynomial import Polynomial as Poly
 from servo_hand import hand_loop
 
+from pinflex.exceptions import ConfigError
+from pinflex.linear.model import LinearModel
+from pinflex.params import DeltaParameters
 from pinflex.servo.control import (
     PI,
     CurrentPI,
@@ -20,9 +23,6 @@ from pinflex.servo.control import (
     cascade,
     cascade_from_parameters,
 )
-from pinflex.exceptions import ConfigError
-from pinflex.linear.model import LinearModel
-from pinflex.params import DeltaParameters
 from pinflex.servo.loops import lumped_servo_system
 
 HAND_REL = 1e-9

@@ -5,13 +5,17 @@ import numpy as np
 import pytest
 import scipy.signal
 
-from pinflex.servo.control import cascade
-from pinflex.coupled.linearization import frf_linear_model
+from pinflex.coupled.linearization import (
+    coupled_linear_model,
+    coupled_modes,
+    frf_linear_model,
+    manifold_basis,
+)
 from pinflex.coupled.system import CoupledSystem
-from pinflex.coupled.linearization import coupled_linear_model, coupled_modes, manifold_basis
 from pinflex.delta.robot import Delta
 from pinflex.exceptions import ConfigError
 from pinflex.params import DeltaParameters
+from pinflex.servo.control import cascade
 
 POSE = np.array([0.02, -0.03, -0.05])
 """An off-centre pose (no symmetry helps)."""

@@ -7,6 +7,9 @@ import numpy as np
 import pytest
 from numpy.polynomial import Polynomial as Poly
 
+from pinflex.exceptions import ConfigError
+from pinflex.linear.model import LinearModel
+from pinflex.params import DeltaParameters
 from pinflex.servo.drives import (
     DRIVE_STATES,
     SMOOTH_SATURATION_KNEE,
@@ -14,9 +17,6 @@ from pinflex.servo.drives import (
     saturate_hard,
     saturate_smooth,
 )
-from pinflex.exceptions import ConfigError
-from pinflex.linear.model import LinearModel
-from pinflex.params import DeltaParameters
 
 HAND_REL = 1e-9
 """Drive transfer functions vs hand derivation [relative] (target 1e-9)."""

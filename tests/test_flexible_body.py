@@ -8,8 +8,8 @@ import pinocchio as pin
 import pytest
 import scipy.linalg as sl
 
-from pinflex.flexible.beam import SolidCircle, Tube
 from pinflex.exceptions import ConfigError
+from pinflex.flexible.beam import SolidCircle, Tube
 from pinflex.flexible.body import FlexibleBody, FlexibleLinkSpec
 
 RIGID_M_TOL = 1e-14  # relative to the largest entry: quadrature of x^0..x^2 is exact
@@ -98,7 +98,8 @@ def test_zero_modes_gives_pinocchio_rigid_body(section) -> None:
 def test_assembly_equals_brute_force_lagrangian(boundary: str, stiffening: bool, modes: int,
                                                 axial: bool) -> None:
     """Structured M_b, h_b (moment contractions) equal AD of the brute-force quadrature
-    Lagrangian at independent Gauss points (also without bending modes: axial only)."""
+    Lagrangian at independent Gauss points (also without bending modes: axial only).
+    """
     body = FlexibleBody(rod(boundary=boundary, modes_per_plane=modes, axial_mode=axial,
                             geometric_stiffening=stiffening))
     ref = reference_lagrangian(body)

@@ -7,12 +7,12 @@ import pinocchio as pin
 import pytest
 from tolerances import FD_REL, LOOP_DRIFT_M
 
-from pinflex.rigid.closures import closure_drift, closure_jacobian
 from pinflex.delta.robot import Delta
 from pinflex.exceptions import ConfigError
 from pinflex.flexible.mechanism import FlexibleMechanism
-from pinflex.rigid.model import RobotModel
 from pinflex.params import parameters_from_dict
+from pinflex.rigid.closures import closure_drift, closure_jacobian
+from pinflex.rigid.model import RobotModel
 
 POSE = np.array([0.02, -0.01, 0.01])
 

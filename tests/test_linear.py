@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 import scipy.signal
 
+from pinflex.exceptions import ConfigError, SingularConfigurationError
 from pinflex.linear.analysis import (
     HALF_POWER,
     bandwidth_hz,
@@ -18,7 +19,6 @@ from pinflex.linear.analysis import (
     psd,
     step_response,
 )
-from pinflex.exceptions import ConfigError, SingularConfigurationError
 from pinflex.linear.model import LinearModel, linearize
 from pinflex.params import DeltaParameters
 from pinflex.servo.loops import loop_transfer_model, lumped_linear_model

@@ -11,12 +11,12 @@ import pytest
 import scipy.linalg
 import scipy.optimize
 
-from pinflex.flexible.beam import characteristic_roots
 from pinflex.delta.robot import Delta
+from pinflex.flexible.beam import characteristic_roots
 from pinflex.flexible.mechanism import FlexibleMechanism
 from pinflex.flexible.modal import MechanicalModes
-from pinflex.rigid.model import RobotModel
 from pinflex.params import parameters_from_dict
+from pinflex.rigid.model import RobotModel
 
 REPO = Path(__file__).resolve().parents[1]
 REFERENCE = Delta()
@@ -260,7 +260,7 @@ def test_four_bar_with_diagonal_spring_against_closed_form():
 
 
 def _hinged_beam_roots(length: float, ei: float, rho_a: float, hinge_inertia: float, n: int):
-    """betaL of an Euler-Bernoulli beam on a free hinge carrying a rotary inertia at x = 0.
+    """Roots betaL of an Euler-Bernoulli beam on a free hinge carrying a rotary inertia at x = 0.
 
     w(0) = 0, EI w''(0) = -J omega^2 w'(0) ... written as det = 0 of the 4x4 system,
     free end at x = L (w'' = w''' = 0). J = 0 gives the pinned-free roots.

@@ -9,11 +9,11 @@ import pytest
 
 from pinflex.delta.robot import Delta
 from pinflex.exceptions import ConfigError
-from pinflex.sweep.montecarlo import draw_parameters, monte_carlo, parse_distributions
-from pinflex.sweep.parameter_sweep import parameter_sweep
 from pinflex.params import DeltaParameters
 from pinflex.sweep.engine import RunOptions
 from pinflex.sweep.modes import ModesEvaluator
+from pinflex.sweep.montecarlo import draw_parameters, monte_carlo, parse_distributions
+from pinflex.sweep.parameter_sweep import parameter_sweep
 
 PARAMS = DeltaParameters()
 SPEC = {"rod.mass": ("normal", 0.032, 0.001), "drive.transmission": ("uniform", 0.028, 0.032)}
@@ -115,8 +115,8 @@ def test_mechanical_parameter_sweep_is_the_cartesian_product(threads):
 def test_gain_sweep_needs_and_uses_the_coupled_model(threads):
     with pytest.raises(ConfigError, match="'control.kpv' is a controller gain"):
         parameter_sweep(PARAMS, {"control.kpv": [1.0, 2.0]}, POSE)
-    from pinflex.coupled.system import CoupledSystem
     from pinflex.coupled.linearization import coupled_modes
+    from pinflex.coupled.system import CoupledSystem
 
     res = parameter_sweep(PARAMS, {"control.kpv": [1.0, 3.0]}, POSE,
                           ModesEvaluator(3, coupled=True), RunOptions(executor=threads))

@@ -5,8 +5,8 @@ from __future__ import annotations
 import pytest
 
 from pinflex.exceptions import ConfigError
-from pinflex.rigid.model import RobotModel
 from pinflex.resources import urdf_path
+from pinflex.rigid.model import RobotModel
 
 
 def test_shipped_urdfs_load():

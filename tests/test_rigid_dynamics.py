@@ -7,11 +7,11 @@ import pinocchio as pin
 import pytest
 from tolerances import ASSEMBLY_M, ENERGY_REL, FD_REL, LOOP_DRIFT_M, STATICS_REL
 
-from pinflex.rigid.closures import closure_drift, closure_jacobian, closure_residual
 from pinflex.delta.robot import Delta
-from pinflex.rigid.dynamics import rk4_step
 from pinflex.exceptions import AssemblyError, SingularConfigurationError
 from pinflex.params import GRAVITY, parameters_from_dict
+from pinflex.rigid.closures import closure_drift, closure_jacobian, closure_residual
+from pinflex.rigid.dynamics import rk4_step
 
 REFERENCE = Delta()
 OTHER = Delta(

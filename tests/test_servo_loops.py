@@ -15,10 +15,10 @@ from servo_hand import (
     strip_s,
 )
 
-from pinflex.linear.analysis import bandwidth_hz
-from pinflex.servo.control import Series, VelocityPI
 from pinflex.exceptions import ConfigError
+from pinflex.linear.analysis import bandwidth_hz
 from pinflex.params import DeltaParameters
+from pinflex.servo.control import Series, VelocityPI
 from pinflex.servo.loops import (
     LOOPS,
     REFERENCE_OF_LOOP,

@@ -4,14 +4,14 @@ import casadi as ca
 import numpy as np
 import pytest
 
-from pinflex.linear.analysis import step_response
 from pinflex.cli.main import main
-from pinflex.coupled.system import CoupledSystem
 from pinflex.coupled.linearization import coupled_linear_model
-from pinflex.delta.robot import Delta
-from pinflex.params import DeltaParameters
 from pinflex.coupled.simulate import FORMAT, ForcePulse, reference_function, simulate
+from pinflex.coupled.system import CoupledSystem
+from pinflex.delta.robot import Delta
+from pinflex.linear.analysis import step_response
 from pinflex.motion.trajectories import trajectory_by_name
+from pinflex.params import DeltaParameters
 
 STEP_REL = 0.01
 """Nonlinear vs linear response to a 1 um step, relative to its peak (the 1 % target);

@@ -46,7 +46,7 @@ def test_energy_matches(delta, sym):
 
 
 def test_drift_is_second_derivative_of_closure(delta, sym):
-    """gamma = d2phi/dt2 - J xdd along x(t) = x + t xd (xdd = 0): central difference."""
+    """The drift gamma = d2phi/dt2 - J xdd along x(t) = x + t xd (xdd = 0), by central difference."""
     q, eta, v, etad = _state(delta, 3)
     h = 1e-4
     phi = [np.array(sym.function(q + k * h * v, eta + k * h * etad, v, etad)[2]).ravel()

@@ -11,7 +11,6 @@ from scipy.optimize import brentq
 
 from pinflex.delta.kinematics import DeltaKinematics
 from pinflex.exceptions import ConfigError, UnreachablePoseError
-from pinflex.params import DeltaParameters, parameters_from_dict
 from pinflex.motion.trajectories import (
     SCURVE_ACCEL_FRACTION,
     SCURVE_JERK_FRACTION,
@@ -21,6 +20,7 @@ from pinflex.motion.trajectories import (
     by_name,
     check_workspace,
 )
+from pinflex.params import DeltaParameters, parameters_from_dict
 
 PARAMS = DeltaParameters()
 KIN = DeltaKinematics(PARAMS)

@@ -13,9 +13,9 @@ from lxml import etree
 from pinflex.cli.main import main
 from pinflex.delta.urdf import urdf_string
 from pinflex.exceptions import ConfigError
+from pinflex.params import DeltaParameters, parameters_from_dict
 from pinflex.rigid.extension import NAMESPACE, read_extension
 from pinflex.rigid.model import RobotModel
-from pinflex.params import DeltaParameters, parameters_from_dict
 
 REPO = Path(__file__).resolve().parents[1]
 COMMITTED = REPO / "urdf" / "linear_delta.urdf"

@@ -16,6 +16,7 @@ import umsgpack
 
 from pinflex.cli.main import main
 from pinflex.exceptions import ConfigError
+from pinflex.results import SIMULATION_FORMAT
 from pinflex.rigid.model import RobotModel
 from pinflex.visual import (
     RobotScene,
@@ -32,7 +33,6 @@ from pinflex.visual import (
     show_delta_mode,
     trajectory_frames,
 )
-from pinflex.results import SIMULATION_FORMAT
 
 PLACEMENT_M = 1e-12
 """Drawn positions against Pinocchio's placements [m]: same products in double precision."""

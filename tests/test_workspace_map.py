@@ -4,13 +4,12 @@ from __future__ import annotations
 
 import concurrent.futures as cf
 import math
-import sys
 
 import numpy as np
 import pytest
 
-from pinflex.delta.robot import Delta
 from pinflex.delta.kinematics import DeltaKinematics
+from pinflex.delta.robot import Delta
 from pinflex.exceptions import ConfigError, UnreachablePoseError
 from pinflex.params import DeltaParameters
 from pinflex.sweep.engine import RunOptions, Task, run_sweep
@@ -133,8 +132,8 @@ def test_frequencies_do_not_depend_on_the_platform_height(threads):
 
 
 def test_coupled_map_equals_the_coupled_modes(threads):
-    from pinflex.coupled.system import CoupledSystem
     from pinflex.coupled.linearization import coupled_modes
+    from pinflex.coupled.system import CoupledSystem
 
     grid = make_grid(PARAMS, (2, 1, 1), [[-0.02, 0.03], [0.01, 0.01], [0.0, 0.0]])
     t = workspace_map(PARAMS, grid, ModesEvaluator(4, coupled=True, loop="velocity"),
