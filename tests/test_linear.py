@@ -45,6 +45,7 @@ def _second_order(fn_hz=10.0, zeta=0.1):
 
 
 def test_frequency_response_methods_agree_with_direct_solve():
+    """Every frequency-response method equals C (sI - A)^-1 B + D by dense solve to EXACT_REL."""
     model = _random_stable()
     f = np.geomspace(0.01, 100.0, 57)
     direct = np.array([model.C @ np.linalg.solve(2j * np.pi * fk * np.eye(6) - model.A, model.B)
@@ -58,6 +59,7 @@ def test_frequency_response_methods_agree_with_direct_solve():
 
 
 def test_defective_matrix_falls_back_to_solve():
+    """A Jordan-block A still gives 1 / (s + 1)^2 to 1e-13 through the solve fallback."""
     a = np.array([[-1.0, 1.0], [0.0, -1.0]])  # a Jordan block: eigenvectors are parallel
     model = LinearModel(a, [[0.0], [1.0]], [[1.0, 0.0]], [[0.0]])
     f = np.array([0.0, 0.3, 2.0])
@@ -67,6 +69,7 @@ def test_defective_matrix_falls_back_to_solve():
 
 
 def test_linearize_matches_central_differences():
+    """linearize's A, B, C, D equal central differences of a CasADi pendulum function."""
     x, u = ca.SX.sym("x", 2), ca.SX.sym("u")
     xdot = ca.vertcat(x[1], -9.81 * ca.sin(x[0]) - 0.3 * x[1] + u * ca.cos(x[0]))
     y = ca.vertcat(ca.sin(x[0]) * x[1], u**2)
@@ -95,6 +98,7 @@ def test_linearize_matches_central_differences():
 
 
 def test_select_and_names():
+    """select picks the named inputs and outputs in order; unknown names are refused."""
     model = _random_stable()
     sub = model.select(["u1"], ["y2", "y0"])
     assert sub.input_names == ("u1",) and sub.output_names == ("y2", "y0")
@@ -108,6 +112,7 @@ def test_select_and_names():
 
 
 def test_poles_and_modal_summary_against_closed_forms():
+    """Poles and modal summary of second-order blocks give their omega_n and zeta to EXACT_REL."""
     model = _second_order(10.0, 0.1)
     poles = model.poles()
     assert poles.natural_frequencies_hz == pytest.approx([10.0, 10.0], rel=EXACT_REL)
@@ -128,6 +133,7 @@ def test_poles_and_modal_summary_against_closed_forms():
 
 
 def test_dc_gain_exact_and_infinite():
+    """dc_gain equals D - C A^-1 B; a visible integrator is refused, a hidden one is not."""
     model = _random_stable()
     want = model.D - model.C @ np.linalg.solve(model.A, model.B)
     assert np.allclose(model.dc_gain(), want, rtol=EXACT_REL, atol=0)
@@ -140,6 +146,7 @@ def test_dc_gain_exact_and_infinite():
 
 
 def test_conversions():
+    """The scipy and python-control conversions give the same frequency response to 1e-9."""
     model = _random_stable(m=1, p=1)
     f = np.geomspace(0.1, 10.0, 9)
     w, h_sc = scipy.signal.freqresp(model.to_scipy(), w=2 * np.pi * f)
@@ -151,12 +158,14 @@ def test_conversions():
 
 
 def test_to_control_names_the_extra_when_missing(monkeypatch):
+    """Without python-control, to_control names the pinflex[control] extra."""
     monkeypatch.setitem(sys.modules, "control", None)
     with pytest.raises(ImportError, match=r"pip install 'pinflex\[control\]'"):
         _random_stable().to_control()
 
 
 def test_constructor_validates():
+    """Inconsistent shapes, bad names, non-finite entries and bad methods are refused."""
     with pytest.raises(ConfigError, match="inconsistent shapes A"):
         LinearModel(np.eye(2), np.ones((3, 1)), np.ones((1, 2)), [[0.0]])
     with pytest.raises(ConfigError, match="state_names: expected 2 names, got 1"):
@@ -181,6 +190,7 @@ def _dense_first_crossing(h, level, f):
 
 
 def test_bandwidth_first_order_closed_form_and_dense_sampling():
+    """Bandwidth: 1 / (2 pi tau) for a first-order lag, the dense -3 dB crossing for the servo."""
     tau = 0.01
     first = LinearModel([[-1 / tau]], [[1 / tau]], [[1.0]], [[0.0]])
     assert bandwidth_hz(first) == pytest.approx(1 / (2 * np.pi * tau), rel=1e-12)
@@ -238,6 +248,7 @@ def test_margins_report_the_worst_of_several_crossings():
 
 @pytest.mark.parametrize("loop", ["velocity", "position"])
 def test_servo_margins_against_dense_sampling_and_stability_boundary(loop):
+    """Gain crossover and margins equal a dense frequency sweep (phase margin to 0.01 deg)."""
     p = DeltaParameters()
     lt = loop_transfer_model(p, loop)
     m = margins(lt)
@@ -263,6 +274,7 @@ def test_servo_margins_against_dense_sampling_and_stability_boundary(loop):
 
 
 def test_step_response_exact():
+    """Step responses equal the first-order closed form to 1e-12 and scipy's for the servo model."""
     tau = 0.05
     first = LinearModel([[-1 / tau]], [[2 / tau]], [[1.0]], [[0.5]], ["x"], ["u"], ["y"])
     t = np.linspace(0, 0.3, 31)
@@ -283,6 +295,7 @@ def test_step_response_exact():
 
 
 def test_psd_levels():
+    """White-noise PSD is 2 sigma^2 / fs to 2 %; a sine peaks at its frequency; Parseval holds."""
     rng = np.random.default_rng(4)
     fs, sigma = 1000.0, 0.3
     noise = rng.normal(scale=sigma, size=200_000)

@@ -24,6 +24,7 @@ OFF = np.array([0.02, 0.01, -0.03])
 
 
 def test_reference_spectrum_structure():
+    """Reference spectrum: 3 rigid modes, 24 + 3 frequencies, bending near the lone rod's."""
     res = REFERENCE.modes(np.zeros(3))
     p = REFERENCE.params
     assert res.rigid_body_modes == 3  # sliders and rotors free: one per drive
@@ -44,6 +45,7 @@ def test_reference_spectrum_structure():
 
 
 def test_spectrum_is_invariant_under_the_threefold_rotation():
+    """Rotating the pose by 120 degrees about z leaves the spectrum unchanged to 1e-10."""
     c, s = math.cos(2 * math.pi / 3), math.sin(2 * math.pi / 3)
     rotated = np.array([c * OFF[0] - s * OFF[1], s * OFF[0] + c * OFF[1], OFF[2]])
     f1 = REFERENCE.modes(OFF).frequencies_hz
@@ -96,6 +98,7 @@ def test_home_pose_modes_have_the_multiplicities_of_the_symmetry():
 
 
 def test_stiff_rods_tend_to_the_rigid_model():
+    """Very stiff rods give the rigid model's modes to 1e-6 and push rod modes above 100 kHz."""
     rigid = Delta(parameters_from_dict({"rod": {"modes_per_plane": 0}})).modes(np.zeros(3))
     stiff = Delta(parameters_from_dict({"rod": {"youngs_modulus": 2e17}})).modes(np.zeros(3))
     assert rigid.rigid_body_modes == stiff.rigid_body_modes == 3
@@ -159,6 +162,7 @@ def _minimal_fd(delta: Delta, pose: np.ndarray) -> tuple[np.ndarray, np.ndarray]
 
 @pytest.mark.parametrize("axial", ["rigid", "elastic"])
 def test_linearization_matches_central_differences_in_minimal_coordinates(axial):
+    """The linearized stiffness in minimal coordinates equals central differences to 1e-6."""
     delta = Delta(parameters_from_dict({"rod": {"axial": axial}}))
     fd, lin = _minimal_fd(delta, OFF)
     assert np.max(np.abs(fd - lin)) < 1e-6 * np.max(np.abs(lin))
@@ -321,6 +325,7 @@ def test_clamped_free_link_on_a_revolute_joint():
 
 
 def test_count_limits_the_modes():
+    """count = 5 returns five frequencies, labels and shapes."""
     res = REFERENCE.modes(OFF, count=5)
     assert len(res.frequencies_hz) == len(res.labels) == res.shapes.shape[1] == 5
 

@@ -22,11 +22,13 @@ POSE = (0.01, -0.02, 0.0)
 
 @pytest.fixture(scope="module")
 def threads():
+    """A two-thread executor shared by the module's sweeps."""
     with cf.ThreadPoolExecutor(2) as ex:
         yield ex
 
 
 def test_draws_are_reproducible_with_the_seed():
+    """The same seed draws the same parameters, another seed others; draw d is independent of n."""
     a = draw_parameters(PARAMS, SPEC, 5, seed=7)
     assert a == draw_parameters(PARAMS, SPEC, 5, seed=7)
     assert a != draw_parameters(PARAMS, SPEC, 5, seed=8)
@@ -35,6 +37,7 @@ def test_draws_are_reproducible_with_the_seed():
 
 
 def test_draws_follow_their_distributions():
+    """4000 draws have the normal and uniform means and spreads to 5 standard errors."""
     n = 4000
     draws = draw_parameters(PARAMS, SPEC, n, seed=1)
     mass = np.array([d["rod.mass"] for d in draws])
@@ -49,6 +52,7 @@ def test_draws_follow_their_distributions():
 
 
 def test_monte_carlo_rows_are_the_drawn_robots_modes(threads):
+    """Each Monte Carlo row holds its draw and that robot's own modes to 1e-13."""
     res = monte_carlo(PARAMS, SPEC, 3, seed=3, pose=POSE, evaluator=ModesEvaluator(4),
                       options=RunOptions(executor=threads))
     t = res.table
@@ -68,6 +72,7 @@ def test_monte_carlo_rows_are_the_drawn_robots_modes(threads):
 
 
 def test_a_draw_that_is_no_robot_is_named():
+    """A draw giving an invalid robot is refused, naming the draw, the seed and the key."""
     with pytest.raises(ConfigError, match=r"draw \d+ \(seed 0\).*rod.mass = -.*must be positive"):
         monte_carlo(PARAMS, {"rod.mass": ("normal", 0.0, 0.01)}, 20, seed=0)
 
@@ -88,11 +93,13 @@ def test_a_draw_that_is_no_robot_is_named():
     ],
 )
 def test_bad_distributions_are_refused(spec, message):
+    """Bad distribution specifications are refused with their messages."""
     with pytest.raises(ConfigError, match=message):
         parse_distributions(PARAMS, spec)
 
 
 def test_bad_draw_counts_and_seeds_are_refused():
+    """A zero draw count and a negative seed are refused."""
     with pytest.raises(ConfigError, match="draws = 0"):
         draw_parameters(PARAMS, SPEC, 0, 1)
     with pytest.raises(ConfigError, match="seed = -1"):
@@ -100,6 +107,7 @@ def test_bad_draw_counts_and_seeds_are_refused():
 
 
 def test_mechanical_parameter_sweep_is_the_cartesian_product(threads):
+    """A parameter sweep runs the Cartesian product; rows equal each robot's modes to 1e-13."""
     values = {"rod.modes_per_plane": [1, 2], "slider.mass": [0.3, 0.4, 0.5]}
     res = parameter_sweep(PARAMS, values, POSE, ModesEvaluator(3), RunOptions(executor=threads))
     t = res.table
@@ -113,6 +121,7 @@ def test_mechanical_parameter_sweep_is_the_cartesian_product(threads):
 
 
 def test_gain_sweep_needs_and_uses_the_coupled_model(threads):
+    """Controller gains sweep only with the coupled model, whose modes each row then holds."""
     with pytest.raises(ConfigError, match="'control.kpv' is a controller gain"):
         parameter_sweep(PARAMS, {"control.kpv": [1.0, 2.0]}, POSE)
     from pinflex.coupled.linearization import coupled_modes
@@ -141,5 +150,6 @@ def test_gain_sweep_needs_and_uses_the_coupled_model(threads):
     ],
 )
 def test_bad_sweeps_are_refused(values, message):
+    """Bad parameter-sweep values are refused with their messages."""
     with pytest.raises(ConfigError, match=message):
         parameter_sweep(PARAMS, values)

@@ -39,6 +39,7 @@ GAIN_SETS = [(kpv, tiv, kpp) for (kpv, tiv), kpp in itertools.product(PAPER_VELO
 @pytest.mark.parametrize("kpv,tiv,kpp", GAIN_SETS)
 @pytest.mark.parametrize("loop", LOOPS)
 def test_frequency_response_matches_hand_derivation(loop, kpv, tiv, kpp):
+    """Each loop's frequency responses equal the hand-derived transfer functions to HAND_REL."""
     p = paper_parameters(kpv, tiv, kpp)
     model = lumped_linear_model(p, loop)
     hand = hand_loop(p, loop)
@@ -57,6 +58,7 @@ def test_frequency_response_matches_hand_derivation(loop, kpv, tiv, kpp):
 
 
 def test_chains_are_decoupled_without_mechanics():
+    """Without the mechanism, chain 1's reference does not reach chain 2's slider."""
     model = lumped_linear_model(DeltaParameters(), "position")
     h = model.frequency_response(FREQS, "position_ref_1", "slider_2")
     assert np.abs(h).max() == 0.0
@@ -64,6 +66,7 @@ def test_chains_are_decoupled_without_mechanics():
 
 @pytest.mark.parametrize("kpv,tiv,kpp", GAIN_SETS)
 def test_closed_loop_dc_gains_are_one(kpv, tiv, kpp):
+    """Closed loops track with DC gain 1 and reject a constant load torque (integral action)."""
     p = paper_parameters(kpv, tiv, kpp)
     vel = lumped_linear_model(p, "velocity")
     pos = lumped_linear_model(p, "position")
@@ -79,6 +82,7 @@ def test_closed_loop_dc_gains_are_one(kpv, tiv, kpp):
 
 
 def test_open_loop_dc_gains_match_hand():
+    """Open-loop DC gains from voltage and load torque equal the hand formulas to HAND_REL."""
     p = DeltaParameters()
     d = p.drive
     model = lumped_linear_model(p, "open")
@@ -94,6 +98,7 @@ def test_open_loop_dc_gains_match_hand():
 @pytest.mark.parametrize("loop", LOOPS)
 @pytest.mark.parametrize("kpv,tiv,kpp", GAIN_SETS[::4])
 def test_poles_match_hand_characteristic_polynomial(loop, kpv, tiv, kpp):
+    """The poles equal the roots of the hand characteristic polynomial, three per chain."""
     p = paper_parameters(kpv, tiv, kpp)
     eig = lumped_linear_model(p, loop).poles().eigenvalues
     hand = list(hand_loop(p, loop).poles())
@@ -111,6 +116,7 @@ def test_poles_match_hand_characteristic_polynomial(loop, kpv, tiv, kpp):
 
 
 def test_bandwidth_grows_with_gains_over_the_paper_sets():
+    """Velocity- and position-loop bandwidths grow with the paper's gain sets."""
     vel = [bandwidth_hz(lumped_linear_model(paper_parameters(kpv, tiv, 1e4), "velocity"),
                         "speed_ref_1", "motor_speed_1") for kpv, tiv in PAPER_VELOCITY_SETS]
     assert vel[0] < vel[1] < vel[2]
@@ -121,6 +127,7 @@ def test_bandwidth_grows_with_gains_over_the_paper_sets():
 
 
 def test_bandwidth_is_the_minus_3db_point_of_the_hand_response():
+    """The bandwidth is where the hand response falls to 1 / sqrt(2), to 1e-10."""
     p = DeltaParameters()
     hand = hand_loop(p, "position")
     bw = bandwidth_hz(lumped_linear_model(p, "position"), "position_ref_1", "slider_1")
@@ -148,6 +155,7 @@ def _simulate(p, saturation, step_m, duration_s=1.0):
 
 @pytest.mark.parametrize("saturation", ["hard", "smooth"])
 def test_large_step_saturates_the_voltage_and_recovers(saturation):
+    """A 0.05 m step holds the voltage at the supply limit, then settles on the reference."""
     p = DeltaParameters()
     limit = p.drive.supply_voltage
     t, y = _simulate(p, saturation, step_m=0.05)
@@ -167,6 +175,7 @@ def test_large_step_saturates_the_voltage_and_recovers(saturation):
 
 
 def test_custom_controller_is_used():
+    """A custom velocity PI gives the same response as the equal gains in the file, to 1e-12."""
     p = DeltaParameters()
     ctrl = Series(VelocityPI(4.0, 0.04))
     a = lumped_linear_model(p.with_values(**{"control.kpv": 4.0, "control.tiv": 0.04}),
@@ -178,6 +187,7 @@ def test_custom_controller_is_used():
 
 
 def test_errors_name_the_problem():
+    """Bad loops, mechanism-only signals and unknown signals are refused with their messages."""
     p = DeltaParameters()
     with pytest.raises(ConfigError, match="loop = 'closed': must be one of open, velocity"):
         lumped_linear_model(p, "closed")

@@ -41,6 +41,7 @@ POSES = [
 
 
 def tasks(n: int = len(POSES)) -> list[Task]:
+    """The first n sweep tasks over POSES, each with two extra columns."""
     return [Task(i, ROBOT, POSES[i % len(POSES)], (("n", i), ("tag", f"t{i}"))) for i in range(n)]
 
 
@@ -61,6 +62,7 @@ def stop_after(chunks: int):
 
 
 def test_rows_equal_delta_modes_on_a_thread_pool():
+    """Sweep rows on a thread pool equal the Delta's own modes; unreachable points are kept."""
     ev = ModesEvaluator(modes=4)
     with cf.ThreadPoolExecutor(2) as ex:
         res = run_sweep(tasks(), ev, RunOptions(executor=ex, workers=2, chunk_size=3))
@@ -83,6 +85,7 @@ def test_rows_equal_delta_modes_on_a_thread_pool():
 
 
 def test_interrupted_run_resumes_to_the_identical_file(tmp_path):
+    """An interrupted sweep resumes from its parts to a file identical to an uninterrupted run."""
     ev = ModesEvaluator(modes=3)
     whole = tmp_path / "whole.parquet"
     first = run_sweep(tasks(24), ev, RunOptions(out=whole, workers=2, chunk_size=2))
@@ -112,6 +115,7 @@ def test_interrupted_run_resumes_to_the_identical_file(tmp_path):
 
 
 def test_a_different_sweep_is_refused_on_the_same_output(tmp_path):
+    """Resuming into an output that holds a different sweep is refused."""
     out = tmp_path / "s.parquet"
     with cf.ThreadPoolExecutor(1) as ex:
         run_sweep(tasks(3), ModesEvaluator(2), RunOptions(out=out, executor=ex))
@@ -132,6 +136,7 @@ def test_a_different_sweep_is_refused_on_the_same_output(tmp_path):
 
 
 def test_unreadable_part_and_stale_temporary_are_redone(tmp_path):
+    """An unreadable part file and a stale temporary are computed again on resume."""
     out = tmp_path / "s.parquet"
     ev = ModesEvaluator(2)
     with cf.ThreadPoolExecutor(1) as ex:
@@ -149,6 +154,7 @@ def test_unreadable_part_and_stale_temporary_are_redone(tmp_path):
 
 
 def test_dask_local_cluster_gives_the_process_pool_result(tmp_path):
+    """A Dask local cluster gives the same table as the process pool."""
     distributed = pytest.importorskip("distributed", reason="Dask is the pinflex[dask] extra")
     ev = ModesEvaluator(modes=4)
     pool = run_sweep(
@@ -175,6 +181,7 @@ def test_dask_local_cluster_gives_the_process_pool_result(tmp_path):
 
 
 def test_progress_reports_counts_rate_and_eta():
+    """Progress reports count done chunks, rate and time left."""
     seen: list[SweepProgress] = []
     with cf.ThreadPoolExecutor(1) as ex:
         run_sweep(
@@ -189,6 +196,7 @@ def test_progress_reports_counts_rate_and_eta():
 
 
 def test_chunk_size_and_fingerprint():
+    """Default chunk sizes, and fingerprints that change with the evaluator or the tasks."""
     assert default_chunk_size(2000, 2) == 64
     assert default_chunk_size(100, 2) == 7
     assert default_chunk_size(3, 8) == 1
@@ -215,11 +223,13 @@ def test_chunk_size_and_fingerprint():
     ],
 )
 def test_bad_sweeps_are_refused(bad, kwargs, message):
+    """Bad task lists and options are refused with their messages."""
     with cf.ThreadPoolExecutor(1) as ex, pytest.raises(ConfigError, match=message):
         run_sweep(bad, ModesEvaluator(1), RunOptions(executor=ex, **kwargs))
 
 
 def test_bad_workers_and_evaluators_are_refused():
+    """Zero workers, zero modes and an unknown loop are refused."""
     with pytest.raises(ConfigError, match="workers = 0"):
         process_pool(0)
     with pytest.raises(ConfigError, match="modes = 0"):
@@ -229,6 +239,7 @@ def test_bad_workers_and_evaluators_are_refused():
 
 
 def test_missing_output_directory_is_refused(tmp_path):
+    """An output path in a missing folder is refused."""
     with cf.ThreadPoolExecutor(1) as ex, pytest.raises(ConfigError, match="does not exist"):
         run_sweep(
             tasks(1), ModesEvaluator(1), RunOptions(out=tmp_path / "no" / "s.parquet", executor=ex)

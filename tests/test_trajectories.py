@@ -79,6 +79,7 @@ def _jerk_bound(name):
 
 # --------------------------------------------------------------- point to point
 def test_quintic_closed_form_and_boundary_conditions():
+    """The quintic law equals its closed-form polynomial and both laws start and end at rest."""
     move = TRAJECTORIES["quintic"]
     t = np.linspace(0.0, 0.2, 41)
     tau = t / 0.2
@@ -98,6 +99,7 @@ def test_quintic_closed_form_and_boundary_conditions():
 
 
 def test_scurve_phases_peaks_and_jerk_bound():
+    """S-curve peaks and phase-boundary positions equal their closed forms to 1e-14 relative."""
     move = TRAJECTORIES["scurve"]
     dist, duration = np.linalg.norm(TARGET - START), 0.2
     ta = SCURVE_ACCEL_FRACTION * duration
@@ -127,6 +129,7 @@ def test_scurve_phases_peaks_and_jerk_bound():
 # ---------------------------------------------------------- derivatives, continuity
 @pytest.mark.parametrize("name", TRAJECTORIES)
 def test_velocity_and_acceleration_are_time_derivatives(name):
+    """Velocity and acceleration match central differences to the jerk-bounded truncation error."""
     traj = TRAJECTORIES[name]
     h = FD_STEP_S
     t = np.linspace(h, traj.duration - h, 997)
@@ -144,6 +147,7 @@ def test_velocity_and_acceleration_are_time_derivatives(name):
 
 @pytest.mark.parametrize("name", TRAJECTORIES)
 def test_acceleration_is_continuous_across_joints(name):
+    """Acceleration jumps across the phase joints stay below the jerk bound times 2 eps."""
     traj = TRAJECTORIES[name]
     joints = traj.breakpoints
     if name == "scurve":  # the seven constant-jerk phases of the move
@@ -164,6 +168,7 @@ def test_acceleration_is_continuous_across_joints(name):
 
 @pytest.mark.parametrize("name", TRAJECTORIES)
 def test_rests_before_the_start_and_after_the_end(name):
+    """Before t = 0 and after the end the pose is held with zero velocity and acceleration."""
     traj = TRAJECTORIES[name]
     before = traj.sample([-1.0, -1e-9, 0.0])
     after = traj.sample([traj.duration, traj.duration + 1e-9, traj.duration + 5.0])
@@ -174,6 +179,7 @@ def test_rests_before_the_start_and_after_the_end(name):
 
 
 def test_shapes_and_sliders_through_the_closed_form_ik():
+    """Sample shapes; slider motion equals the closed-form inverse rates and central differences."""
     traj = TRAJECTORIES["scurve"]
     assert [x.shape for x in traj.sample(0.05)] == [(3,)] * 3
     assert [x.shape for x in traj.sample([0.05, 0.1])] == [(2, 3)] * 3
@@ -191,6 +197,7 @@ def test_shapes_and_sliders_through_the_closed_form_ik():
 
 
 def test_step_is_a_position_step():
+    """A Step jumps from start to target at its time, with no velocity or acceleration."""
     step = Step(START, TARGET, at=0.05)
     p, v, a = step.sample([-1.0, 0.0, 0.0499, 0.05, 1.0])
     assert np.array_equal(p, [START, START, START, TARGET, TARGET])
@@ -216,6 +223,7 @@ def _edge_of_workspace(direction, margin=0.02):
 
 
 def test_pick_and_place_scale_and_geometry():
+    """The pick-and-place rectangle (305:25) fills the workspace width; corners are met at rest."""
     pnp = PICK_AND_PLACE
     half = min(_edge_of_workspace([1, 0, 0]), _edge_of_workspace([-1, 0, 0]))
     assert pnp.scale == pytest.approx(2 * half / 0.305, rel=1e-12)
@@ -247,6 +255,7 @@ def test_pick_and_place_scale_and_geometry():
 
 
 def test_blended_pick_and_place_rounds_corners_and_repeats():
+    """The blended cycle repeats inside its rectangle, cuts P1 and P2, stops at the place point."""
     pnp = BLENDED
     assert pnp.duration == pytest.approx(0.8) and pnp.cycles == 2
     t = np.linspace(0.0, pnp.cycle_time, 4001)
@@ -266,6 +275,7 @@ def test_blended_pick_and_place_rounds_corners_and_repeats():
 
 @pytest.mark.parametrize("name", ["pick_and_place", "blended"])
 def test_pick_and_place_is_reachable_everywhere(name):
+    """Along the whole cycle the rods stay at least the 0.02 m margin high."""
     pnp = TRAJECTORIES[name]
     t = np.linspace(-0.1, pnp.duration + 0.1, 4001)
     heights = np.array([KIN.rod_heights(p) for p in pnp.sample(t)[0]])
@@ -275,6 +285,7 @@ def test_pick_and_place_is_reachable_everywhere(name):
 
 
 def test_pick_and_place_fits_other_robots_and_directions():
+    """The rectangle is never enlarged, follows direction and z0, grows as the margin shrinks."""
     big = parameters_from_dict({"geometry": {"base_radius": 0.3, "rod_length": 0.5}})
     assert PickAndPlace(big).scale == 1.0  # never enlarged
     along_y = PickAndPlace(PARAMS, direction_deg=90.0, z0=-0.05)
@@ -286,6 +297,7 @@ def test_pick_and_place_fits_other_robots_and_directions():
 
 # ------------------------------------------------------------------------ factory
 def test_by_name_builds_each_trajectory():
+    """by_name builds each trajectory kind with its keyword arguments."""
     assert isinstance(by_name("step", PARAMS, start=START, target=TARGET, at=0.1), Step)
     move = by_name("point-to-point", PARAMS, start=START, target=TARGET, duration=0.3,
                    law="scurve")
@@ -295,6 +307,7 @@ def test_by_name_builds_each_trajectory():
 
 
 def test_error_messages():
+    """Unknown names, missing or unexpected arguments and unreachable moves give their messages."""
     with pytest.raises(ConfigError, match="unknown trajectory 'circle'; valid: pick_and_place, "
                                           "point_to_point, step"):
         by_name("circle", PARAMS)

@@ -52,12 +52,14 @@ def test_committed_urdf_is_not_stale():
 
 
 def test_urdf_command_writes_the_same_file(tmp_path):
+    """`pinflex urdf` writes the same XML as the committed URDF."""
     out = tmp_path / "d.urdf"
     assert main(["urdf", "--out", str(out)]) == 0
     _same_xml(etree.fromstring(out.read_bytes()), etree.fromstring(COMMITTED.read_bytes()))
 
 
 def test_pinocchio_tree_and_masses():
+    """The committed URDF has 21 coordinates, 18 constraints and the parameters' inertias."""
     p = DeltaParameters()
     robot = RobotModel.from_file(COMMITTED)
     model = robot.model
@@ -80,6 +82,7 @@ def test_pinocchio_tree_and_masses():
 
 
 def test_extension_declares_closures_drives_and_flexible_rods():
+    """The extension declares 6 loop closures, 3 drives and the rods' modes and axial model."""
     ext = read_extension(COMMITTED.read_bytes())
     assert len(ext.loop_closures) == 6 and len(ext.actuators) == 3
     assert {f.boundary for f in ext.flexible_links} == {"pinned-pinned"}
@@ -109,11 +112,13 @@ def _with_extension(body: str) -> str:
     ],
 )
 def test_extension_errors(body, message):
+    """Malformed extension elements are refused with their messages."""
     with pytest.raises(ConfigError, match=message):
         read_extension(_with_extension(body))
 
 
 def test_loader_errors(tmp_path):
+    """Malformed XML, unknown links or joints and a missing file are refused."""
     with pytest.raises(ConfigError, match="not well-formed"):
         read_extension("<robot")
     with pytest.raises(ConfigError, match="names link 'nowhere'"):

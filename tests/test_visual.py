@@ -57,11 +57,13 @@ PENDULUM = """<?xml version="1.0"?>
 
 @pytest.fixture(scope="module")
 def scene(delta) -> RobotScene:
+    """The reference Delta's scene, its flexible rods included."""
     return RobotScene(delta.robot, delta.flexible)
 
 
 @pytest.fixture(scope="module")
 def modes(delta):
+    """The reference Delta's mechanical modes at the home pose."""
     return delta.modes(np.zeros(3))
 
 
@@ -71,6 +73,7 @@ def _random_eta(scene, seed=0, size=2e-3):
 
 # ------------------------------------------------------------------ geometry
 def test_visuals_come_from_the_urdf(scene, delta):
+    """Primitives, colours, sizes and joint markers of the scene are the URDF's visuals."""
     kinds = {p.name: p.kind for p in scene.primitives}
     assert kinds == {
         "platform_0": "cylinder",
@@ -91,6 +94,7 @@ def test_visuals_come_from_the_urdf(scene, delta):
 
 
 def test_geometry_placement_matches_pinocchio(scene, delta):
+    """Every primitive's placement equals Pinocchio's geometry placement to PLACEMENT_M."""
     q = delta.configuration(np.array([0.03, -0.02, 0.01]))
     tfs = scene.transforms(q)
     model = delta.robot.model
@@ -111,6 +115,7 @@ def test_geometry_placement_matches_pinocchio(scene, delta):
 
 
 def test_generic_urdf_without_flexible_links():
+    """A pendulum URDF is drawn; its sphere moves on the closed-form circle to 1e-12 m."""
     scene = RobotScene(RobotModel(PENDULUM, source="pendulum"))
     assert [(p.name, p.kind) for p in scene.primitives] == [
         ("base_0", "box"), ("arm_0", "cylinder"), ("arm_1", "sphere")
@@ -127,6 +132,7 @@ def test_generic_urdf_without_flexible_links():
 
 # ------------------------------------------------------------------ flexible rods
 def test_rod_points_are_the_deformed_centreline(scene, delta):
+    """Drawn rod points equal the frame placement of x plus the shape matrix times eta."""
     q = delta.configuration(np.array([0.02, 0.01, -0.03]))
     eta = _random_eta(scene)
     drawn = scene.rod_points(q, eta)
@@ -143,6 +149,7 @@ def test_rod_points_are_the_deformed_centreline(scene, delta):
 
 
 def test_pinned_rod_ends_stay_at_the_joints(scene, delta):
+    """Deformed rods keep their ends on the slider and platform joints while bending between."""
     q = delta.configuration(np.array([-0.02, 0.03, 0.0]))
     eta = _random_eta(scene, seed=1, size=5e-3)
     drawn = scene.rod_points(q, eta)
@@ -159,6 +166,7 @@ def test_pinned_rod_ends_stay_at_the_joints(scene, delta):
 
 
 def test_segments_follow_the_chords(scene, delta):
+    """Each rod segment is centred on and aligned with its chord, with an orthonormal rotation."""
     q = delta.robot.q_reference
     eta = _random_eta(scene, seed=2, size=1e-2)
     tfs = scene.transforms(q, eta)
@@ -173,6 +181,7 @@ def test_segments_follow_the_chords(scene, delta):
 
 
 def test_second_bending_mode_is_drawn_as_a_sine(scene):
+    """The second bending mode is drawn as sqrt(2) sin(2 pi x / L) to 1e-12, with both signs."""
     rod = scene.rods[0]
     n = rod.link.body.spec.modes_per_plane
     eta = np.zeros(scene.nf)
@@ -188,6 +197,7 @@ def test_second_bending_mode_is_drawn_as_a_sine(scene):
 
 
 def test_bending_strain_and_deflection(scene):
+    """Strain and deflection of the first bending mode equal the closed-form sine to 1e-9."""
     rod = scene.rods[0]
     eta = np.zeros(scene.nf)
     eta[rod.link.eta.start] = 1e-3  # y1: w = sqrt(2) sin(pi x / L) eta
@@ -201,6 +211,7 @@ def test_bending_strain_and_deflection(scene):
 
 
 def test_colour_scale():
+    """The colour scale runs blue to red, clips above vmax and handles vmax = 0."""
     rgb = colour_scale(np.array([0.0, 0.5, 1.0, 2.0]), 1.0)
     assert rgb.shape == (4, 3)
     np.testing.assert_allclose(rgb[2], rgb[3])  # clipped above vmax
@@ -209,6 +220,7 @@ def test_colour_scale():
 
 
 def test_bad_arguments(scene, delta):
+    """Wrong q or eta shapes and too few rod points are refused with their messages."""
     with pytest.raises(ConfigError, match=r"q has shape \(3,\); the model takes 21"):
         scene.transforms(np.zeros(3))
     with pytest.raises(ConfigError, match="eta has shape .*24 finite modal coordinates"):
@@ -219,6 +231,7 @@ def test_bad_arguments(scene, delta):
 
 # ------------------------------------------------------------------ playback
 def test_mode_frames(scene, modes):
+    """Mode frames close one cycle, flip sign at the half period and peak at the drawn size."""
     k = first_bending_mode(modes)
     assert k == 0 and "bending" in modes.labels[k]
     frames = mode_frames(scene, modes, k, peak_m=0.02, period_s=2.0, n_frames=24)
@@ -240,6 +253,7 @@ def test_mode_frames(scene, modes):
 
 
 def test_trajectory_frames_resample_in_real_time(delta):
+    """Trajectory frames resample the samples at fps and speed, exactly at common times."""
     t = np.linspace(0.0, 0.5, 11)
     poses = np.column_stack([0.04 * t, np.zeros_like(t), -0.02 * t])
     q = np.array([delta.configuration(p) for p in poses])
@@ -267,6 +281,7 @@ def _commands(html: str) -> list[dict]:
 
 
 def test_mode_animation_in_html_is_self_contained(delta, modes):
+    """The exported HTML fetches nothing but data: URLs and ends with the animation."""
     viewer = delta_viewer(delta, decorations=False)
     _, k = show_delta_mode(viewer, delta, np.zeros(3), modes=modes, play=False)
     html = viewer.html()
@@ -291,6 +306,7 @@ def test_mode_animation_in_html_is_self_contained(delta, modes):
 
 
 def test_workspace_boundary(delta):
+    """The reachable test agrees with the inverse kinematics at 400 random points; the hull mesh."""
     reachable = delta_reachable(delta, margin_deg=0.0, stroke=(-10.0, 10.0))
     rng = np.random.default_rng(3)
     pts = rng.uniform([-0.08, -0.08, -0.1], [0.08, 0.08, 0.1], (400, 3))
@@ -315,6 +331,7 @@ def test_workspace_boundary(delta):
 
 # ------------------------------------------------------------------ recorder
 def test_recorder_keeps_the_latest_state():
+    """The recorder keeps only the latest object per path and forgets deleted ones."""
     import meshcat
     import meshcat.geometry as mg
 
@@ -349,6 +366,7 @@ def _write_simulation(path, delta, n=21, **override):
 
 
 def test_simulation_file_playback(tmp_path, delta, capsys):
+    """A simulation file plays back with its colour scale and exaggerated rod deflection."""
     path = tmp_path / "run.npz"
     t, q, eta = _write_simulation(path, delta)
     sim = load_simulation(path)
@@ -392,6 +410,7 @@ def test_simulation_file_playback(tmp_path, delta, capsys):
     ],
 )
 def test_simulation_file_errors(tmp_path, delta, override, message):
+    """Malformed simulation files are refused with their messages."""
     path = tmp_path / "bad.npz"
     _write_simulation(path, delta, **override)
     with pytest.raises(ConfigError, match=message):
@@ -400,6 +419,7 @@ def test_simulation_file_errors(tmp_path, delta, override, message):
 
 # ------------------------------------------------------------------ command line
 def test_view_command_writes_the_first_bending_mode(tmp_path, capsys):
+    """`pinflex view --html` writes the first bending mode at 214.79 Hz with the workspace."""
     out = tmp_path / "mode.html"
     status = main(["view", "--html", str(out), "--color", "strain", "--workspace"])
     text = capsys.readouterr().out
@@ -421,6 +441,7 @@ def test_view_command_writes_the_first_bending_mode(tmp_path, capsys):
     ],
 )
 def test_view_command_errors(tmp_path, capsys, argv, message):
+    """Bad `pinflex view` arguments exit 2 with their message and write no file."""
     status = main(["view", "--html", str(tmp_path / "x.html"), *argv])
     err = capsys.readouterr().err
     assert status == 2 and message in err
@@ -428,12 +449,14 @@ def test_view_command_errors(tmp_path, capsys, argv, message):
 
 
 def test_viewer_colour_field_error(scene):
+    """An unknown rod colour field is refused, listing the valid ones."""
     viewer = Viewer(scene)
     with pytest.raises(ConfigError, match="colour field 'stress' is unknown; choose one of"):
         viewer.colour_rods("stress", np.zeros(scene.nf))
 
 
 def test_live_server_receives_the_scene_and_stops(scene):
+    """A served viewer forwards the scene to the meshcat server and stops it on close."""
     viewer = Viewer.serve(scene)
     try:
         proc = viewer.live.window.server_proc
@@ -449,6 +472,7 @@ def test_live_server_receives_the_scene_and_stops(scene):
 
 
 def test_notebook_cell_is_an_offline_iframe(scene):
+    """The notebook cell is an iframe holding the scene inline."""
     cell = Viewer(scene).notebook(height_px=300)
     assert cell.data.startswith('<div><iframe srcdoc="') and "height: 300px" in cell.data
     assert "&quot;data:application/octet-binary;base64," in cell.data

@@ -36,6 +36,7 @@ PARAMS = DeltaParameters()
 
 @pytest.fixture(scope="module")
 def threads():
+    """A two-thread executor shared by the module's maps."""
     with cf.ThreadPoolExecutor(2) as ex:
         yield ex
 
@@ -44,6 +45,7 @@ KINEMATICS = DeltaKinematics(PARAMS)
 
 
 def rod_heights(pose) -> np.ndarray:
+    """Rod heights at a pose [m], zeros where the pose is unreachable."""
     try:
         return KINEMATICS.rod_heights(pose)
     except UnreachablePoseError:
@@ -51,6 +53,7 @@ def rod_heights(pose) -> np.ndarray:
 
 
 def test_default_box_is_the_tight_box_of_the_margin_workspace():
+    """The default box bounds 20000 random margin-reachable points and is tight to 4e-3 m."""
     box = workspace_box(PARAMS)
     rng = np.random.default_rng(0)
     pts = rng.uniform(-0.25, 0.25, size=(20000, 2))
@@ -69,6 +72,7 @@ def test_default_box_is_the_tight_box_of_the_margin_workspace():
 
 
 def test_grid_ids_and_coordinates():
+    """Grid indices run in C order and a single z point sits in the middle."""
     grid = make_grid(PARAMS, (3, 2, 1), [[-0.01, 0.01], [0.0, 0.02], [0.3, 0.5]])
     index, pos = grid.points()
     assert grid.size == 6 and index.shape == (6, 3)
@@ -77,6 +81,7 @@ def test_grid_ids_and_coordinates():
 
 
 def test_map_rows_equal_the_modal_analysis_and_keep_unreachable_points(threads):
+    """Map rows equal the Delta's own modal analysis and keep unreachable points as NaN rows."""
     grid = make_grid(PARAMS, (4, 3, 2))  # the box corners are outside the workspace
     res = workspace_map(PARAMS, grid, ModesEvaluator(5), RunOptions(executor=threads))
     t = res.result.table
@@ -106,6 +111,7 @@ def test_map_rows_equal_the_modal_analysis_and_keep_unreachable_points(threads):
 
 
 def test_map_is_symmetric_under_the_120_degree_rotation(threads):
+    """Rotating every point by 120 degrees about z leaves reachability and frequencies unchanged."""
     grid = make_grid(PARAMS, (3, 3, 1), [[-0.04, 0.04], [-0.03, 0.05], [0.0, 0.0]])
     base = workspace_map(PARAMS, grid, ModesEvaluator(6), RunOptions(executor=threads)).result.table
     c, s = math.cos(2 * math.pi / 3), math.sin(2 * math.pi / 3)
@@ -126,12 +132,14 @@ def test_map_is_symmetric_under_the_120_degree_rotation(threads):
 
 
 def test_frequencies_do_not_depend_on_the_platform_height(threads):
+    """Frequencies are the same at every platform height of the rails to VERTICAL_REL."""
     grid = make_grid(PARAMS, (2, 1, 3), [[-0.03, 0.02], [0.01, 0.01], [-0.1, 0.1]])
     f = workspace_map(PARAMS, grid, ModesEvaluator(4), RunOptions(executor=threads)).frequencies(4)
     np.testing.assert_allclose(f, np.repeat(f[:, :, :1], 3, axis=2), rtol=VERTICAL_REL)
 
 
 def test_coupled_map_equals_the_coupled_modes(threads):
+    """A coupled map's rows equal coupled_modes to 1e-12 (frequency) and 1e-10 (damping)."""
     from pinflex.coupled.linearization import coupled_modes
     from pinflex.coupled.system import CoupledSystem
 
@@ -149,6 +157,7 @@ def test_coupled_map_equals_the_coupled_modes(threads):
 
 
 def test_figure_is_a_png(tmp_path, threads):
+    """The map figure is written as a PNG; a missing folder is refused."""
     grid = make_grid(PARAMS, (5, 5, 4))
     res = workspace_map(PARAMS, grid, ModesEvaluator(1), RunOptions(executor=threads))
     path = save_map_figure(res, tmp_path / "map.png")
@@ -158,6 +167,7 @@ def test_figure_is_a_png(tmp_path, threads):
 
 
 def test_a_map_with_no_reachable_point_has_no_minimum(threads):
+    """A map without any reachable point has no minimum to report."""
     grid = make_grid(PARAMS, (2, 1, 1), [[0.5, 0.6], [0.0, 0.0], [0.0, 0.0]])
     res = workspace_map(PARAMS, grid, ModesEvaluator(1), RunOptions(executor=threads))
     assert res.result.table["status"].to_pylist() == ["unreachable"] * 2
@@ -177,11 +187,13 @@ def test_a_map_with_no_reachable_point_has_no_minimum(threads):
     ],
 )
 def test_bad_grids_are_refused(shape, bounds, message):
+    """Bad grid shapes or bounds are refused with their messages."""
     with pytest.raises(ConfigError, match=message):
         make_grid(PARAMS, shape, bounds)
 
 
 def test_bad_margin_is_refused():
+    """A margin no pose satisfies, or a negative one, is refused."""
     with pytest.raises(ConfigError, match="no platform position keeps"):
         workspace_box(PARAMS, margin=0.2)
     with pytest.raises(ConfigError, match="margin = -0.01"):
