@@ -13,6 +13,7 @@ from pinflex.delta.robot import Delta
 
 
 def test_ik_json(cli):
+    """`pinflex ik --json` prints the sliders of the closed-form inverse kinematics to 1e-15 m."""
     status, out, err = cli("ik", "--pose", "0.01", "0", "-0.02", "--json")
     assert status == 0 and err == ""
     result = json.loads(out)
@@ -21,6 +22,7 @@ def test_ik_json(cli):
 
 
 def test_fk_json_round_trip(cli):
+    """`pinflex fk --json` of the IK sliders returns the pose to 1e-12 m."""
     sliders = Delta().kinematics.inverse([0.02, -0.01, 0.03])
     status, out, _ = cli("fk", "--sliders", *(str(float(s)) for s in sliders), "--json")
     assert status == 0
@@ -28,6 +30,7 @@ def test_fk_json_round_trip(cli):
 
 
 def test_statics_json(cli, tmp_path):
+    """`pinflex statics --json` gives the hand-computed gravity share per slider to 1e-12."""
     robot = tmp_path / "r.toml"
     robot.write_text("[platform]\nmass = 0.5\n")
     status, out, _ = cli("statics", "--config", str(robot), "--pose", "0", "0", "0",
@@ -41,6 +44,7 @@ def test_statics_json(cli, tmp_path):
 
 
 def test_human_output(cli):
+    """`pinflex statics` prints the slider forces in plain text."""
     status, out, _ = cli("statics", "--pose", "0", "0", "0")
     assert status == 0 and "slider forces" in out and "[5.16006" in out
 
@@ -55,12 +59,14 @@ def test_human_output(cli):
     ],
 )
 def test_bad_input_exits_2_with_one_sentence(cli, argv, message):
+    """Bad command lines exit 2 with a one-line message on stderr only."""
     status, out, err = cli(*argv)
     assert status == 2 and out == ""
     assert message in err and err.count("\n") == 1
 
 
 def test_bad_key_exits_2(cli, tmp_path):
+    """A misspelt robot-file key exits 2 naming the key."""
     robot = tmp_path / "r.toml"
     robot.write_text("[rod]\nmas = 0.1\n")
     status, _, err = cli("statics", "--config", str(robot), "--pose", "0", "0", "0")
@@ -68,6 +74,7 @@ def test_bad_key_exits_2(cli, tmp_path):
 
 
 def test_console_script_help():
+    """`python -m pinflex.cli.main --help` lists the commands."""
     proc = subprocess.run(
         [sys.executable, "-m", "pinflex.cli.main", "--help"], capture_output=True, text=True,
         check=False,

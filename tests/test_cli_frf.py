@@ -47,6 +47,7 @@ def _config(tmp_path, kpv, tiv, kpp):
 
 
 def test_frf_and_codegen_are_registered():
+    """frf and codegen are in the command table with their modules."""
     assert cli_main.COMMANDS["frf"].module == "frf"
     assert cli_main.COMMANDS["codegen"].module == "codegen"
 
@@ -54,6 +55,7 @@ def test_frf_and_codegen_are_registered():
 @pytest.mark.parametrize("kpv,tiv", PAPER_VELOCITY_SETS)
 @pytest.mark.parametrize("kpp", PAPER_KPP_SET)
 def test_done_when_nine_gain_sets_match_hand_derivation(run, tmp_path, kpv, tiv, kpp):
+    """`pinflex frf` equals the hand-derived loop responses for the paper's nine gain sets."""
     cfg = _config(tmp_path, kpv, tiv, kpp)
     hand_p = paper_parameters(kpv, tiv, kpp)
     cases = [("position", "position_ref_1", "slider_1", "slider"),
@@ -79,6 +81,7 @@ def test_done_when_nine_gain_sets_match_hand_derivation(run, tmp_path, kpv, tiv,
 
 
 def test_phase_is_unwrapped_even_for_sparse_frequencies(run):
+    """The phase is unwrapped along frequency, in the given order, to 1e-6 deg of the hand loop."""
     status, stdout, _ = run("frf", "--input", "position_ref_1", "--output", "slider_1",
                             "--freqs", "1000", "1", "--no-mechanics", "--json")
     assert status == 0
@@ -93,6 +96,7 @@ def test_phase_is_unwrapped_even_for_sparse_frequencies(run):
 
 
 def test_logspace_and_text_output(run):
+    """--logspace gives log-spaced frequencies; the text output has a header and a row each."""
     status, stdout, _ = run("frf", "--input", "speed_ref_1", "--output", "motor_speed_1",
                             "--loop", "velocity", "--logspace", "1", "100", "3",
                             "--no-mechanics", "--json")
@@ -106,6 +110,7 @@ def test_logspace_and_text_output(run):
 
 
 def test_plot_writes_a_png_atomically(run, tmp_path):
+    """--plot writes only the PNG; a missing folder exits 2."""
     target = tmp_path / "bode.png"
     status, _, err = run("frf", "--input", "position_ref_1", "--output", "slider_1",
                          "--logspace", "1", "1000", "50", "--no-mechanics", "--plot",
@@ -120,6 +125,7 @@ def test_plot_writes_a_png_atomically(run, tmp_path):
 
 
 def test_mechanism_path_is_the_coupled_linear_model(run):
+    """With the mechanism, `pinflex frf` equals frf_linear_model's response to 1e-12."""
     pose = [0.01, 0.0, -0.02]
     status, stdout, err = run("frf", "--pose", *map(str, pose), "--input", "platform_force_z",
                               "--output", "platform_z", "--freqs", "50", "400",
@@ -150,12 +156,14 @@ def test_mechanism_path_is_the_coupled_linear_model(run):
     ],
 )
 def test_bad_input_exits_2_with_a_clear_message(run, argv, message):
+    """Bad frf arguments exit 2 with their message and print nothing."""
     status, stdout, err = run("frf", "--no-mechanics", *argv, "--json")
     assert status == 2 and stdout == ""
     assert message in err
 
 
 def test_bad_robot_file_exits_2(run, tmp_path):
+    """An invalid robot-file value exits 2 naming key, value and rule."""
     cfg = tmp_path / "bad.toml"
     cfg.write_text("[control]\ntiv = 0.0\n")
     status, _, err = run("frf", "--config", str(cfg), "--no-mechanics", "--input",
@@ -164,6 +172,7 @@ def test_bad_robot_file_exits_2(run, tmp_path):
 
 
 def test_frequencies_are_required(run):
+    """frf without --freqs or --logspace exits 2 with one line."""
     status, out, err = run("frf", "--no-mechanics", "--input", "position_ref_1", "--output",
                            "slider_1")
     assert status == 2 and out == "" and len(err.strip().splitlines()) == 1

@@ -24,6 +24,7 @@ from pinflex.sweep.workspace_map import make_grid, workspace_map
 
 
 def test_map_writes_the_table_and_the_figure(cli, tmp_path):
+    """`pinflex map` writes the Parquet table, the PNG and the progress bar on stderr."""
     out = tmp_path / "m.parquet"
     status, text, err = cli("map", "--grid", 4, 3, 2, "--out", out, "--workers", 1,
                             "--modes", 3)
@@ -44,6 +45,7 @@ def test_map_writes_the_table_and_the_figure(cli, tmp_path):
 
 
 def test_map_file_reads_in_pandas(cli, tmp_path):
+    """The map file reads in pandas, f1 missing exactly where unreachable."""
     pd = pytest.importorskip("pandas", reason="pandas is not a dependency of pinflex")
     out = tmp_path / "m.parquet"
     assert cli("map", "--grid", 3, 2, 1, "--out", out, "--workers", 1, "--no-figure",
@@ -54,6 +56,7 @@ def test_map_file_reads_in_pandas(cli, tmp_path):
 
 
 def test_map_equals_pinflex_modes_at_grid_points(cli, tmp_path):
+    """Map rows equal `pinflex modes --json` at the same grid points."""
     out = tmp_path / "m.parquet"
     bounds = [-0.03, 0.03, -0.02, 0.04, -0.01, 0.01]
     status, _, err = cli("map", "--grid", 3, 2, 2, "--bounds", *bounds, "--out", out,
@@ -71,6 +74,7 @@ def test_map_equals_pinflex_modes_at_grid_points(cli, tmp_path):
 
 
 def test_a_killed_map_run_resumes_to_the_uninterrupted_file(cli, tmp_path):
+    """A killed `pinflex map` process resumes to the same file as an uninterrupted map."""
     params = DeltaParameters()
     grid = make_grid(params, (20, 20, 1))
     whole = tmp_path / "whole.parquet"
@@ -100,6 +104,7 @@ def test_a_killed_map_run_resumes_to_the_uninterrupted_file(cli, tmp_path):
 
 
 def test_map_on_a_dask_scheduler_equals_the_local_map(cli, tmp_path):
+    """A map on a Dask scheduler is byte-identical to the process-pool map."""
     distributed = pytest.importorskip("distributed", reason="Dask is the pinflex[dask] extra")
     common = ["map", "--grid", 5, 4, 1, "--modes", 2, "--no-figure", "--no-progress"]
     assert cli(*common, "--out", tmp_path / "pool.parquet", "--workers", 2)[0] == 0
@@ -123,6 +128,7 @@ def test_map_on_a_dask_scheduler_equals_the_local_map(cli, tmp_path):
     ],
 )
 def test_bad_input_exits_2(cli, tmp_path, extra, message):
+    """Bad map arguments exit 2 with one `pinflex map:` line."""
     status, out, err = cli("map", "--out", tmp_path / "m.parquet", *extra)
     assert status == 2 and out == ""
     assert err.startswith("pinflex map: ") and len(err.strip().splitlines()) == 1
@@ -130,6 +136,7 @@ def test_bad_input_exits_2(cli, tmp_path, extra, message):
 
 
 def test_another_map_on_the_same_output_exits_2(cli, tmp_path):
+    """A different map onto an existing output exits 2."""
     out = tmp_path / "m.parquet"
     common = ["map", "--out", out, "--workers", 1, "--no-figure", "--no-progress"]
     assert cli(*common, "--grid", 3, 1, 1)[0] == 0
@@ -138,6 +145,7 @@ def test_another_map_on_the_same_output_exits_2(cli, tmp_path):
 
 
 def test_a_map_without_reachable_points_succeeds_without_figure(cli, tmp_path):
+    """A map with no reachable point succeeds, says so and writes no figure."""
     out = tmp_path / "m.parquet"
     status, text, err = cli("map", "--out", out, "--grid", 2, 1, 1, "--bounds", 0.5,
                             0.6, 0, 0, 0, 0, "--workers", 1, "--no-progress", "--json")
@@ -149,6 +157,7 @@ def test_a_map_without_reachable_points_succeeds_without_figure(cli, tmp_path):
 
 
 def test_progress_bar_line():
+    """The progress bar line shows counts, percentage, resumed points, rate and times."""
     stream = io.StringIO()
     bar = ProgressBar("points", stream)
     bar(SweepProgress(0, 200, 0, 0.0))

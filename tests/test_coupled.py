@@ -29,6 +29,7 @@ FD_REL = 1e-6
 
 @pytest.fixture(scope="module", params=["open", "velocity", "position"])
 def system(request, delta):
+    """The reference Delta's coupled system for each loop."""
     return CoupledSystem(delta, request.param)
 
 
@@ -42,6 +43,7 @@ def _ad_jacobians(cs, op):
 
 
 def test_operating_point_is_at_rest(system):
+    """At the operating point the state derivative vanishes to 1e-8 and the pose is held."""
     op = system.operating_point(POSE)
     xdot = system.state_derivative(op.x, op.u)
     # rotor accelerations: a 1e-13 N m torque residual over J_m = 3e-4 kg m^2
@@ -51,6 +53,7 @@ def test_operating_point_is_at_rest(system):
 
 
 def test_linearization_is_exact_jacobian_on_manifold(system):
+    """The linear model equals CasADi's exact Jacobians on the manifold basis to AD_REL."""
     op = system.operating_point(POSE)
     lm = coupled_linear_model(system, op=op)
     tr = manifold_basis(system, op).transform
@@ -62,6 +65,7 @@ def test_linearization_is_exact_jacobian_on_manifold(system):
 
 
 def test_linearization_matches_central_differences(delta):
+    """The linear model's A equals central differences along the manifold directions."""
     cs = CoupledSystem(delta, "position")
     op = cs.operating_point(POSE)
     lm = coupled_linear_model(cs, op=op)
@@ -77,6 +81,7 @@ def test_linearization_matches_central_differences(delta):
 
 
 def test_open_loop_has_three_free_rotor_modes(delta):
+    """The open loop has three zero eigenvalues (free rotors) and no unstable one."""
     lm = coupled_linear_model(CoupledSystem(delta, "open"), POSE)
     lam = np.linalg.eigvals(lm.A)
     assert np.count_nonzero(np.abs(lam) < 1e-3) == 3
@@ -105,6 +110,7 @@ def test_modes_tend_to_open_loop_as_gains_vanish(delta):
 
 
 def test_open_loop_frf_peaks_at_mechanical_frequencies(delta):
+    """The open-loop platform_z FRF peaks at the mechanical z mode to 1e-3."""
     lm = frf_linear_model(delta.params, np.zeros(3), "open")
     mech = delta.modes(np.zeros(3))
     f = np.geomspace(100.0, 3000.0, 6000)  # 5.7e-4 relative spacing
@@ -126,6 +132,7 @@ def test_open_loop_frf_peaks_at_mechanical_frequencies(delta):
     ("position", ["position_ref_1", "position_ref_2", "position_ref_3"]),
 ])
 def test_contract_signals_present(delta, loop, inputs):
+    """Every contract input and output signal exists, with a finite response."""
     lm = coupled_linear_model(CoupledSystem(delta, loop), np.zeros(3))
     for name in inputs + ["platform_force_x", "platform_force_y", "platform_force_z"]:
         assert name in lm.input_names
@@ -138,6 +145,7 @@ def test_contract_signals_present(delta, loop, inputs):
 
 
 def test_rod_deflection_errors(delta):
+    """Unknown rods, points off the rod and unknown loops are refused."""
     cs = CoupledSystem(delta, "open")
     with pytest.raises(ConfigError, match="unknown flexible link 'rod_9z'"):
         cs.rod_deflection_matrix("rod_9z", 0.1)
@@ -148,6 +156,7 @@ def test_rod_deflection_errors(delta):
 
 
 def test_deflection_points_any_point(delta):
+    """A deflection point at midspan equals the midspan output; at the pinned end it is zero."""
     length = delta.params.geometry.rod_length
     cs = CoupledSystem(delta, "open", deflection_points=[("rod_2b", length / 2), ("rod_2b", 0.0)])
     lm = coupled_linear_model(cs, np.zeros(3))

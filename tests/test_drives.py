@@ -27,6 +27,7 @@ FD_REL = 1e-6
 
 @pytest.fixture
 def drive():
+    """The reference Delta's servo drive."""
     return ServoDrive.from_parameters(DeltaParameters())
 
 
@@ -41,6 +42,7 @@ def _clamped_model(drive: ServoDrive) -> LinearModel:
 
 
 def test_names_and_derived_quantities(drive):
+    """State names, load inertia, speed-to-slider ratio, voltage limit and function signatures."""
     p = DeltaParameters()
     assert drive.state_names == ("current", "rotor_angle", "rotor_speed")
     assert drive.load_inertia == p.lumped_load_inertia
@@ -54,6 +56,7 @@ def test_names_and_derived_quantities(drive):
 
 def test_compliant_drive_with_clamped_slider_matches_hand_transfer_function(drive):
     # slider held at s = 0: (Ls+R) I = U - K W, J_m s W = K I - b W - n^2 k_g W / s
+    """With the slider clamped the compliant drive equals the hand transfer function (HAND_REL)."""
     d = drive.drive
     model = _clamped_model(drive)
     elec = Poly([d.winding_resistance, d.winding_inductance])
@@ -78,6 +81,7 @@ def test_compliant_drive_with_clamped_slider_matches_hand_transfer_function(driv
 
 
 def test_lumped_plant_matches_hand_transfer_functions(drive):
+    """The lumped plant's DC gains and responses equal the hand transfer functions."""
     d = drive.drive
     x, u, t = ca.SX.sym("x", 3), ca.SX.sym("u"), ca.SX.sym("t")
     model = LinearModel.from_casadi(
@@ -103,6 +107,7 @@ def test_lumped_plant_matches_hand_transfer_functions(drive):
 
 
 def test_jacobians_match_central_differences(drive):
+    """The drive's CasADi Jacobian equals central differences at random states."""
     rng = np.random.default_rng(1)
     x, u, s = ca.SX.sym("x", 3), ca.SX.sym("u"), ca.SX.sym("s")
     z = ca.vertcat(x, u, s)
@@ -121,6 +126,7 @@ def test_jacobians_match_central_differences(drive):
 
 
 def test_hard_saturation():
+    """Hard saturation clips at the limit, numerically and symbolically."""
     assert saturate_hard(250.0, 200.0) == 200.0
     assert saturate_hard(-250.0, 200.0) == -200.0
     assert saturate_hard(12.5, 200.0) == 12.5
@@ -130,6 +136,7 @@ def test_hard_saturation():
 
 
 def test_smooth_saturation_is_exactly_identity_below_the_knee_and_c1_up_to_the_limit():
+    """Smooth saturation is the identity below the knee and C1 up to the limit."""
     limit = 200.0
     knee = SMOOTH_SATURATION_KNEE * limit
     inside = np.linspace(-knee, knee, 1001)
@@ -158,6 +165,7 @@ def test_smooth_saturation_is_exactly_identity_below_the_knee_and_c1_up_to_the_l
 
 
 def test_errors_name_the_problem():
+    """Bad drive parameters and saturation limits are refused with their messages."""
     with pytest.raises(ConfigError, match="ServoDrive needs a pinflex.params.Drive, got dict"):
         ServoDrive({})  # type: ignore[arg-type]
     with pytest.raises(ConfigError, match="load_inertia = -1.0: must be a finite number >= 0"):

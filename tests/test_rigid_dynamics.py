@@ -31,6 +31,7 @@ POSES = [np.zeros(3), np.array([0.03, 0.01, -0.02]), np.array([-0.02, 0.035, 0.0
 @pytest.mark.parametrize("delta", [REFERENCE, OTHER], ids=["reference", "other"])
 @pytest.mark.parametrize("pose", POSES, ids=["home", "off1", "off2"])
 def test_closed_form_configuration_closes_the_loops(delta, pose):
+    """The closed-form configuration closes every loop to 1e-15."""
     data = delta.robot.model.createData()
     assert np.max(np.abs(closure_residual(delta.robot, data, delta.configuration(pose)))) < 1e-15
 
@@ -38,6 +39,7 @@ def test_closed_form_configuration_closes_the_loops(delta, pose):
 @pytest.mark.parametrize("delta", [REFERENCE, OTHER], ids=["reference", "other"])
 @pytest.mark.parametrize("pose", POSES[1:], ids=["off1", "off2"])
 def test_general_assembly_agrees_with_closed_form(delta, pose):
+    """Newton assembly from the pose or the sliders gives the closed form to ASSEMBLY_M."""
     exact = delta.configuration(pose)
     by_pose = delta.assemble_pose(pose)
     by_sliders = delta.assemble_sliders(delta.kinematics.inverse(pose))
@@ -47,11 +49,13 @@ def test_general_assembly_agrees_with_closed_form(delta, pose):
 
 
 def test_assembly_reports_unreachable_targets():
+    """Assembly of an unreachable pose reports that it did not converge."""
     with pytest.raises(AssemblyError, match="did not converge"):
         REFERENCE.assemble_pose([0.0, -0.3, 0.0], )
 
 
 def test_closure_jacobian_and_drift_against_central_differences():
+    """Closure Jacobian and drift equal central differences of the residual."""
     robot = REFERENCE.robot
     data = robot.model.createData()
     q = REFERENCE.configuration(POSES[1])
@@ -103,6 +107,7 @@ def test_elastic_statics_differ_from_rigid_by_the_sag_only():
 
 
 def test_statics_home_pose_is_symmetric():
+    """At home each slider carries the hand-computed gravity share to 1e-13."""
     st = REFERENCE.statics(np.zeros(3), elastic=False)
     p = REFERENCE.params
     share = p.slider.mass + p.rod.mass + (p.platform.mass + 3 * p.rod.mass) / 3
@@ -110,6 +115,7 @@ def test_statics_home_pose_is_symmetric():
 
 
 def test_inverse_then_forward_dynamics_returns_the_accelerations():
+    """Forward dynamics of the inverse-dynamics forces returns the accelerations to 1e-9."""
     rng = np.random.default_rng(7)
     for delta in (REFERENCE, OTHER):
         for pose in POSES:
@@ -128,6 +134,7 @@ def test_inverse_then_forward_dynamics_returns_the_accelerations():
 
 
 def test_inverse_dynamics_at_rest_is_statics():
+    """Inverse dynamics at rest equals the rigid statics to 1e-12."""
     res = REFERENCE.inverse_dynamics(POSES[1], np.zeros(3), np.zeros(3))
     rigid = REFERENCE.statics(POSES[1], elastic=False)
     assert res.actuator_forces == pytest.approx(rigid.slider_forces, rel=1e-12)
@@ -160,6 +167,7 @@ def test_free_motion_conserves_energy_and_keeps_loops_closed():
 
 
 def test_singular_inverse_dynamics_is_reported():
+    """Velocities the closures forbid or leave undetermined are reported as singular."""
     delta = REFERENCE
     q = delta.configuration(np.zeros(3))
     sliders = delta.slider_v

@@ -36,16 +36,19 @@ TOL_M = 1e-12
 
 @pytest.fixture(scope="module")
 def rotary() -> RotaryDelta:
+    """The reference rotary Delta."""
     return RotaryDelta()
 
 
 def test_home_angle_of_the_spec() -> None:
+    """The home arm angle is the spec's 25.338 deg to 5e-4 deg."""
     assert np.degrees(KIN.inverse(POSES[0])) == pytest.approx([25.338] * 3, abs=5e-4)
 
 
 @settings(max_examples=300, deadline=None)
 @given(st.floats(-0.2, 0.2), st.floats(-0.2, 0.2), st.floats(-0.75, -0.35))
 def test_fk_of_ik_is_identity(x, y, z) -> None:
+    """FK of IK returns the pose to TOL_M over random reachable, non-singular poses."""
     pose = np.array([x, y, z])
     try:
         arms = KIN.inverse(pose)
@@ -58,6 +61,7 @@ def test_fk_of_ik_is_identity(x, y, z) -> None:
 @settings(max_examples=300, deadline=None)
 @given(st.floats(-0.6, 1.4), st.floats(-0.6, 1.4), st.floats(-0.6, 1.4))
 def test_ik_of_fk_is_identity(a1, a2, a3) -> None:
+    """IK of FK returns the arm angles over random angles in IK's assembly mode."""
     arms = np.array([a1, a2, a3])
     try:
         pose = KIN.forward(arms)
@@ -80,6 +84,7 @@ def _tangents(arms: np.ndarray) -> np.ndarray:
 
 
 def test_ik_chooses_the_elbow_farther_from_the_axis() -> None:
+    """IK picks the root whose elbow lies farther from the z axis; both close the rod."""
     g = PARAMS.geometry
     for pose in POSES:
         arms = KIN.inverse(pose)
@@ -95,6 +100,7 @@ def test_ik_chooses_the_elbow_farther_from_the_axis() -> None:
 
 
 def test_unreachable_pose_names_the_chain() -> None:
+    """An unreachable pose is refused, naming the chain."""
     with pytest.raises(UnreachablePoseError, match="chain 1 cannot reach"):
         KIN.inverse((0.0, 0.0, -1.0))
     with pytest.raises(UnreachablePoseError, match="chain 1"):
@@ -122,6 +128,7 @@ def test_inverse_along_a_path_is_the_pose_by_pose_inverse() -> None:
 
 
 def test_jacobian_against_central_differences() -> None:
+    """The Jacobian equals central differences of IK to 1e-8."""
     for pose in POSES:
         h = 1e-6
         num = np.column_stack([(KIN.inverse(pose + h * e) - KIN.inverse(pose - h * e)) / (2 * h)
@@ -219,11 +226,13 @@ _HINGE = ('<joint name="j" type="{kind}"><parent link="a"/><child link="b"/><axi
     ('<pinflex:actuator name="d" joint="j"/>', "continuous", "prismatic or revolute"),
 ])
 def test_extension_element_errors(body, kind, match) -> None:
+    """Malformed rotary extension elements are refused with their messages."""
     with pytest.raises(ConfigError, match=match):
         RobotModel(_robot(body, _HINGE.format(kind=kind)))
 
 
 def test_revolute_actuator_without_transmission_and_overrides() -> None:
+    """A revolute actuator has unit transmission and takes overrides; others are refused."""
     robot = RobotModel(_robot('<pinflex:end_effector link="b"/>'
                               '<pinflex:actuator name="d" joint="j" gear_ratio="0.1"/>',
                               _HINGE.format(kind="revolute")), overrides={"gear_ratio": 0.2})
@@ -238,6 +247,7 @@ def test_revolute_actuator_without_transmission_and_overrides() -> None:
 
 
 def test_generic_robot_needs_an_end_effector_and_actuators() -> None:
+    """A generic robot without end effector or actuators is refused."""
     hinge = _HINGE.format(kind="revolute")
     with pytest.raises(ConfigError, match="no <pinflex:end_effector"):
         ParallelRobot(RobotModel(_robot('<pinflex:actuator name="d" joint="j"/>', hinge)))

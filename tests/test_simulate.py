@@ -26,10 +26,12 @@ POWER_REL = 1e-6
 
 @pytest.fixture(scope="module")
 def position():
+    """The reference Delta's position-loop coupled system."""
     return CoupledSystem(Delta(), "position")
 
 
 def test_small_step_matches_linear_model(position):
+    """A 1 um step response equals the linear model's step response to STEP_REL."""
     cs = position
     op = cs.operating_point(np.zeros(3))
     lm = coupled_linear_model(cs, op=op)
@@ -42,12 +44,14 @@ def test_small_step_matches_linear_model(position):
 
 
 def test_rest_under_gravity_stays_at_rest(position):
+    """At rest under gravity the robot drifts less than DRIFT_M in one second."""
     res = simulate(position, 1.0, sample_rate_hz=200)
     assert np.max(np.abs(res.y[:, :3] - res.y[0, :3])) < DRIFT_M
     assert np.max(res.loop_residual) < DRIFT_M
 
 
 def test_power_balance_open_loop_without_damping():
+    """Undamped open loop: energy in equals stored energy gained plus losses, to POWER_REL."""
     params = DeltaParameters().with_values(**{"rod.damping_ratio": 0.0})
     cs = CoupledSystem(Delta(params), "open")
     op = cs.operating_point(np.zeros(3))
@@ -77,6 +81,7 @@ def test_power_balance_open_loop_without_damping():
 
 
 def test_pick_and_place_keeps_loops_closed(position):
+    """A pick-and-place simulation keeps the loop closures within DRIFT_M while lifting."""
     cs = position
     traj = trajectory_by_name("pick_and_place", cs.params)
     op = cs.operating_point(traj.sample(0.0)[0])
@@ -87,6 +92,7 @@ def test_pick_and_place_keeps_loops_closed(position):
 
 @pytest.mark.parametrize("loop", ["position", "velocity"])
 def test_references_follow_inverse_kinematics(position, loop):
+    """Loop references follow the trajectory's IK (positions plus gravity sag, or speeds)."""
     cs = position if loop == "position" else CoupledSystem(position.delta, loop)
     traj = trajectory_by_name("pick_and_place", cs.params)
     op = cs.operating_point(traj.sample(0.0)[0])
@@ -119,6 +125,7 @@ def test_baumgarte_only_acts_on_the_closures(position):
 
 
 def test_force_pulse_and_file(position, tmp_path):
+    """A force pulse pushes the platform down; the saved file has the format and shapes."""
     pulse = ForcePulse(0.001, 0.001, (0.0, 0.0, -5.0))
     res = simulate(position, 0.004, pulses=[pulse], sample_rate_hz=5000)
     z = res.output("platform_z")
@@ -136,6 +143,7 @@ def test_force_pulse_and_file(position, tmp_path):
 
 
 def test_cli_simulate(tmp_path, capsys):
+    """`pinflex simulate` runs a step file and writes the result file."""
     traj = tmp_path / "step.toml"
     traj.write_text('name = "step"\nstart = [0.0, 0.0, 0.0]\ntarget = [0.0, 0.0, 1e-6]\n')
     out = tmp_path / "out.npz"
