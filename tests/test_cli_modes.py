@@ -15,6 +15,7 @@ def _run(capsys, *argv):
 
 
 def test_modes_mechanical(capsys):
+    """`pinflex modes --json` prints four sorted mechanical modes, the first a rod bending mode."""
     code, out, _ = _run(capsys, "modes", "--pose", "0", "0", "0", "--count", "4", "--json")
     assert code == 0
     data = json.loads(out)
@@ -25,6 +26,7 @@ def test_modes_mechanical(capsys):
 
 
 def test_modes_coupled(capsys):
+    """`pinflex modes --coupled` gives sorted, damped modes and stable real poles."""
     code, out, _ = _run(capsys, "modes", "--coupled", "--json")
     assert code == 0
     data = json.loads(out)
@@ -36,6 +38,7 @@ def test_modes_coupled(capsys):
 
 
 def test_modes_bad_count(capsys):
+    """`--count 0` exits 2 naming the value."""
     code, _, err = _run(capsys, "modes", "--count", "0")
     assert code == 2 and "--count 0" in err
 
@@ -43,6 +46,7 @@ def test_modes_bad_count(capsys):
 @pytest.mark.parametrize("loop, inp", [("open", "motor_voltage_1"), ("velocity", "speed_ref_2"),
                                        ("position", "position_ref_3")])
 def test_frf_with_mechanism(capsys, loop, inp):
+    """`pinflex frf` with the mechanism gives a positive magnitude at each frequency."""
     code, out, _ = _run(capsys, "frf", "--loop", loop, "--input", inp, "--output",
                         "platform_z", "--freqs", "1", "100", "600", "--json")
     assert code == 0
@@ -52,6 +56,7 @@ def test_frf_with_mechanism(capsys, loop, inp):
 
 
 def test_frf_unknown_input_for_loop(capsys):
+    """An input the loop lacks exits 2 naming the input."""
     code, _, err = _run(capsys, "frf", "--loop", "open", "--input", "position_ref_1",
                         "--output", "platform_z", "--freqs", "10")
     assert code == 2 and "position_ref_1" in err

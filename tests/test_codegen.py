@@ -48,6 +48,7 @@ def _random_args(f, rng, n):
 @pytest.mark.skipif(GCC is None, reason="no C compiler")
 @pytest.mark.parametrize("saturation", ["hard", "smooth"])
 def test_generated_c_compiles_and_agrees(tmp_path, saturation):
+    """The generated C compiles and equals the CasADi functions at 500 random points to C_REL."""
     source, header, lib = _compile(tmp_path, saturation)
     rng = np.random.default_rng(7)
     worst = 0.0
@@ -71,6 +72,7 @@ def test_generated_c_compiles_and_agrees(tmp_path, saturation):
 
 
 def test_functions_evaluate_the_python_model():
+    """The controller and drive functions give the hand-computed cascade and gear force."""
     p = DeltaParameters()
     ctrl, drive, lumped = servo_functions(p, "hard")
     zdot, u = ctrl([0.001], 0.0101, 0.01, 0.5)
@@ -87,6 +89,7 @@ def test_functions_evaluate_the_python_model():
 
 
 def test_codegen_command(tmp_path, capsys):
+    """`pinflex codegen` writes the .c and .h files; a file as --out exits 2."""
     out = tmp_path / "c"
     assert cli_main.main(["codegen", "--out", str(out), "--name", "servo_a", "--json"]) == 0
     data = json.loads(capsys.readouterr().out)
@@ -100,6 +103,7 @@ def test_codegen_command(tmp_path, capsys):
 
 
 def test_errors_name_the_problem(tmp_path):
+    """Bad C names, controllers and saturation kinds are refused."""
     p = DeltaParameters()
     with pytest.raises(ConfigError, match="name = '9lives': must be a C identifier"):
         generate_servo_code(p, tmp_path, name="9lives")

@@ -36,6 +36,7 @@ def _eval(block, z, w):
 
 
 def test_position_p_and_velocity_pi_outputs():
+    """The P and PI blocks' names, states and outputs equal their hand formulas."""
     p = PositionP(1e4)
     assert p.input_names == ("position_ref", "slider_position")
     assert p.output_names == ("speed_ref",) and p.n_states == 0
@@ -49,6 +50,7 @@ def test_position_p_and_velocity_pi_outputs():
 
 
 def test_cascade_wires_by_name_and_saturates():
+    """The cascade wires P into PI by signal name and saturates the voltage."""
     c = cascade(1e4, 2.0, 0.02, voltage_limit=200.0)
     assert c.input_names == ("position_ref", "slider_position", "motor_speed")
     assert c.output_names == ("voltage",)
@@ -69,6 +71,7 @@ def test_cascade_wires_by_name_and_saturates():
 
 
 def test_notch_transfer_function():
+    """The notch equals its second-order numerator over denominator."""
     n = Notch(230.0, zeta_zero=0.02, zeta_pole=0.4)
     f = n.function()
     z, w = ca.SX.sym("z", 2), ca.SX.sym("w", 1)
@@ -119,6 +122,7 @@ def test_current_loop_inside_the_cascade():
 
 
 def test_errors_name_the_problem():
+    """Empty or mixed series, clashing states and bad gains are refused."""
     with pytest.raises(ConfigError, match="Series needs at least one block"):
         Series()
     with pytest.raises(ConfigError, match="Series takes controller blocks, got int"):

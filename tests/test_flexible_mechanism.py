@@ -28,6 +28,7 @@ def _state(delta: Delta, seed: int = 0, scale_eta: float = 1e-3):
 
 
 def test_zero_modes_give_back_the_rigid_model_exactly():
+    """With no modes, mass, bias and closures equal Pinocchio's rigid CRBA and RNEA to 1e-14."""
     delta = Delta(parameters_from_dict({"rod": {"modes_per_plane": 0}}))
     mech = delta.flexible
     assert mech.nf == 0
@@ -76,6 +77,7 @@ def test_closure_jacobian_and_drift_against_central_differences(axial):
 
 
 def test_mass_matrix_is_symmetric_positive_definite():
+    """The flexible mass matrix is symmetric to 1e-18 and positive definite."""
     delta = Delta()
     q, v, eta, etad = _state(delta)
     mass, _ = delta.flexible.equations(q, v, eta, etad)
@@ -144,6 +146,7 @@ def test_free_vibration_conserves_energy_and_keeps_loops_closed(axial, youngs, d
 
 
 def test_flexible_link_errors():
+    """A flexible link off its beam's span or axis, or no link at all, is refused."""
     urdf = Delta().robot.urdf_xml
     bad = urdf.replace('link="rod_1a" boundary', 'link="slider_1" boundary', 1)
     with pytest.raises(ConfigError, match="flexible link 'slider_1': its child joint 'rod_1b_u1' "

@@ -35,6 +35,7 @@ def _reachable(kin, pose):
 @settings(max_examples=300, deadline=None)
 @given(coord, coord, height)
 def test_fk_of_ik_is_identity(x, y, z):
+    """FK of IK returns the pose to KINEMATICS_M over random poses, for two robots."""
     for kin in (KIN, OTHER):
         pose = np.array([x, y, z])
         assume(np.min(kin.rod_heights(pose)) > MARGIN if _reachable(kin, pose) else False)
@@ -44,12 +45,14 @@ def test_fk_of_ik_is_identity(x, y, z):
 @settings(max_examples=300, deadline=None)
 @given(coord, coord, height)
 def test_ik_of_fk_is_identity(x, y, z):
+    """IK of FK returns the sliders to KINEMATICS_M over random poses."""
     assume(_reachable(KIN, [x, y, z]) and np.min(KIN.rod_heights([x, y, z])) > MARGIN)
     sliders = KIN.inverse([x, y, z])
     assert np.max(np.abs(KIN.inverse(KIN.forward(sliders)) - sliders)) < KINEMATICS_M
 
 
 def test_home_pose():
+    """The home sliders are 0.1406 m to 1e-15 and the rods lean 48.69 deg as in the spec."""
     assert KIN.inverse([0, 0, 0]) == pytest.approx([0.140602275941750] * 3, abs=1e-15)
     chords = KIN.chords(np.zeros(3))
     assert np.linalg.norm(chords, axis=1) == pytest.approx([1.0] * 3, abs=1e-15)
@@ -58,6 +61,7 @@ def test_home_pose():
 
 
 def test_jacobian_and_rates_against_central_differences():
+    """Jacobian and slider rates equal central differences along a random path."""
     rng = np.random.default_rng(1)
     pose = np.array([0.02, -0.03, 0.01])
     h = 1e-6
@@ -78,6 +82,7 @@ def test_jacobian_and_rates_against_central_differences():
 
 
 def test_unreachable_pose_names_the_chain():
+    """An unreachable or non-finite pose is refused, naming the chain."""
     with pytest.raises(UnreachablePoseError, match="rods of chain 1 cannot reach") as info:
         KIN.inverse([0.0, -0.3, 0.0])  # far from rail 1 (at +y)
     assert info.value.chain == 1
@@ -88,6 +93,7 @@ def test_unreachable_pose_names_the_chain():
 
 
 def test_unreachable_sliders():
+    """Slider heights no platform fits, non-finite or of wrong shape, are refused."""
     with pytest.raises(UnreachablePoseError, match="cannot meet"):
         KIN.forward([0.0, 0.0, 1.0])
     with pytest.raises(UnreachablePoseError, match="three finite heights"):
@@ -98,6 +104,7 @@ def test_unreachable_sliders():
 
 def test_singular_sliders():
     # rods of chain 1 exactly horizontal: platform at the sliders' height on the far side
+    """Horizontal rods of chain 1 are reported as singular or unreachable."""
     pose = np.array([0.0, -0.213 + 0.16, 0.0])
     p = DeltaParameters()
     offsets = (p.geometry.platform_radius - p.geometry.base_radius) * p.radial_units

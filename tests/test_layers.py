@@ -132,20 +132,24 @@ GRAPH = import_graph(modules())
 
 
 def test_every_component_has_a_layer():
+    """Every package component is listed in a layer."""
     listed = {c for layer in LAYERS for c in layer}
     assert {component(m) for m in modules()} <= listed
 
 
 def test_no_import_cycle():
+    """The package's import graph has no cycle."""
     assert cycles(GRAPH) == []
 
 
 def test_imports_run_downwards():
+    """Every import goes to the same or a lower layer."""
     assert layer_violations(GRAPH) == []
 
 
 @pytest.mark.parametrize("extra", [("pinflex.params", "pinflex.coupled.system")])
 def test_the_checks_see_a_planted_cycle_and_an_upward_import(extra):
+    """A planted back edge is found as both a cycle and an upward import."""
     graph = {k: set(v) for k, v in GRAPH.items()}
     graph.setdefault(extra[0], set()).add(extra[1])
     assert any(extra[0] in c and extra[1] in c for c in cycles(graph))
@@ -153,6 +157,7 @@ def test_the_checks_see_a_planted_cycle_and_an_upward_import(extra):
 
 
 def test_relative_imports_resolve(tmp_path):
+    """Relative imports, at module level and in functions, resolve to their modules."""
     pkg = tmp_path / "pinflex"
     (pkg / "a").mkdir(parents=True)
     (pkg / "__init__.py").write_text("")
@@ -171,6 +176,7 @@ ROBOT_KINDS = ("delta", "rotary", "robots")
 
 
 def test_generic_components_import_no_robot_kind():
+    """Robot-generic components import no robot-kind package."""
     bad = [f"{a} -> {b}" for a, targets in sorted(GRAPH.items()) for b in sorted(targets)
            if component(a) in KIND_FREE and component(b) in ROBOT_KINDS]
     assert bad == []

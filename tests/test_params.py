@@ -11,6 +11,7 @@ from pinflex.params import DeltaParameters, load_parameters, parameters_from_dic
 
 
 def test_empty_file_is_reference_robot(tmp_path):
+    """An empty robot file, or none, is the reference robot."""
     path = tmp_path / "empty.toml"
     path.write_text("")
     assert load_parameters(path) == DeltaParameters()
@@ -37,12 +38,14 @@ def test_derived_quantities_of_reference_robot():
 
 
 def test_frames_follow_the_paper():
+    """Chain 1's radial unit is +y and its tangential unit +x, as in the paper."""
     p = DeltaParameters()
     assert p.radial_units[0] == pytest.approx([0.0, 1.0, 0.0], abs=1e-15)
     assert p.tangential_units[0] == pytest.approx([1.0, 0.0, 0.0], abs=1e-15)
 
 
 def test_toml_round_trip(tmp_path):
+    """Writing parameters to TOML and loading them back gives the same parameters."""
     p = parameters_from_dict({"rod": {"mass": 0.04, "modes_per_plane": 3}, "control": {"kpp": 6000}})
     path = tmp_path / "robot.toml"
     path.write_text(p.to_toml())
@@ -50,6 +53,7 @@ def test_toml_round_trip(tmp_path):
 
 
 def test_tube_mass_follows_section():
+    """A tube's mass and second moment follow its diameters; a close given mass is accepted."""
     p = parameters_from_dict(
         {"rod": {"section": "tube", "outer_diameter": 0.008, "inner_diameter": 0.006}}
     )
@@ -64,6 +68,7 @@ def test_tube_mass_follows_section():
 
 
 def test_with_values():
+    """with_values replaces a dotted key; an unknown key is refused."""
     p = DeltaParameters().with_values(**{"rod.mass": 0.05})
     assert p.rod.mass == 0.05
     with pytest.raises(ConfigError, match="unknown key 'rod.mas'"):
@@ -112,6 +117,7 @@ BAD = [
 
 @pytest.mark.parametrize(("data", "key", "message"), BAD)
 def test_validation_names_key_and_rule(data, key, message):
+    """Invalid values raise a ConfigError (a ValueError) naming key and rule."""
     with pytest.raises(ConfigError, match=message) as info:
         parameters_from_dict(data)
     assert info.value.key == key
@@ -119,6 +125,7 @@ def test_validation_names_key_and_rule(data, key, message):
 
 
 def test_file_errors(tmp_path):
+    """A missing or malformed TOML file is refused."""
     with pytest.raises(ConfigError, match="cannot read robot file"):
         load_parameters(tmp_path / "missing.toml")
     bad = tmp_path / "bad.toml"

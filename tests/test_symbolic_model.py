@@ -15,6 +15,7 @@ BRIDGE_REL = 1e-12
 
 @pytest.fixture(scope="module")
 def sym(delta):
+    """The symbolic CasADi model of the reference Delta's flexible mechanism."""
     return SymbolicMechanism(delta.flexible)
 
 
@@ -26,6 +27,7 @@ def _state(delta, seed):
 
 @pytest.mark.parametrize("seed", [0, 1])
 def test_equations_match_flexible_mechanism(delta, sym, seed):
+    """The symbolic M, h, phi, J, gamma equal the numeric mechanism's to BRIDGE_REL."""
     q, eta, v, etad = _state(delta, seed)
     ref = delta.flexible.evaluate(q, v, eta, etad)
     out = [np.array(o) for o in sym.function(q, eta, v, etad)]
@@ -38,6 +40,7 @@ def test_equations_match_flexible_mechanism(delta, sym, seed):
 
 
 def test_energy_matches(delta, sym):
+    """Symbolic kinetic and potential energies equal the numeric ones to BRIDGE_REL."""
     q, eta, v, etad = _state(delta, 2)
     t_ref, v_ref = delta.flexible.energy(q, v, eta, etad)
     t, vp = (float(x) for x in sym.energy_function(q, eta, v, etad))
@@ -57,6 +60,7 @@ def test_drift_is_second_derivative_of_closure(delta, sym):
 
 
 def test_multi_dof_joint_rejected():
+    """A free-flyer joint is refused: one-dof joints only."""
     model = pin.Model()
     model.addJoint(0, pin.JointModelFreeFlyer(), pin.SE3.Identity(), "base")
     with pytest.raises(ConfigError, match="'base'.*1-dof joints only"):

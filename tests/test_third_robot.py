@@ -125,6 +125,7 @@ def urdf_text(flexible: bool = False) -> str:
 
 @pytest.fixture(scope="module")
 def robot(tmp_path_factory) -> UrdfRobot:
+    """The third robot, a three-axis linear parallel robot, loaded from its URDF robot file."""
     d = tmp_path_factory.mktemp("orthoglide")
     (d / "orthoglide.urdf").write_text(urdf_text())
     (d / "robot.toml").write_text('[robot]\nurdf = "orthoglide.urdf"\n')
@@ -134,6 +135,7 @@ def robot(tmp_path_factory) -> UrdfRobot:
 
 
 def test_assembles_from_the_reference_configuration(robot) -> None:
+    """The third robot assembles at a pose; sliders equal the closed form to 1e-12 m."""
     assert np.max(np.abs(robot.home_pose)) <= 1e-15
     pose = np.array([0.03, -0.02, 0.01])
     q = robot.configuration(pose)
@@ -145,6 +147,7 @@ def test_assembles_from_the_reference_configuration(robot) -> None:
 
 
 def test_modes_match_the_closed_form(robot) -> None:
+    """The three drive modes equal the closed-form gear-stiffness frequency to 1e-5."""
     modes = robot.modes(robot.home_pose)
     assert modes.rigid_body_modes == 3
     d = DRIVE
@@ -159,6 +162,7 @@ def test_modes_match_the_closed_form(robot) -> None:
 
 
 def test_coupled_system_of_the_third_robot(robot) -> None:
+    """The third robot's position-loop coupled modes are damped and stable."""
     cs = CoupledSystem(robot, "position")
     assert cs.output_names[3:6] == ("actuator_1", "actuator_2", "actuator_3")
     cm = coupled_modes(cs, robot.home_pose)
