@@ -21,7 +21,8 @@ ROOT_RTOL = 1e-8  # the tabulated roots carry 16 significant digits
 ORTHO_TOL = 1e-10  # Gauss quadrature of the products: rounding only
 STIFF_RTOL = 1e-9  # k_n = EI int Y''^2 against m_n omega_n^2
 BC_TOL = 1e-9  # boundary values, scaled by beta^k, modes up to 20
-ROD_FREQ_ATOL_HZ = 5e-4  # docs/spec/reference-delta.md quotes 3 decimals: half a unit of the last digit
+# docs/spec/reference-delta.md quotes 3 decimals: half a unit of the last digit
+ROD_FREQ_ATOL_HZ = 5e-4
 
 TABLE = {
     "clamped-free": [1.875104068711961, 4.694091132974175, 7.854757438237613, 10.99554073487547],

@@ -18,7 +18,8 @@ def test_ik_json(cli):
     assert status == 0 and err == ""
     result = json.loads(out)
     assert result["pose"] == [0.01, 0.0, -0.02]
-    assert result["sliders"] == pytest.approx(Delta().kinematics.inverse([0.01, 0, -0.02]), abs=1e-15)
+    sliders = Delta().kinematics.inverse([0.01, 0, -0.02])
+    assert result["sliders"] == pytest.approx(sliders, abs=1e-15)
 
 
 def test_fk_json_round_trip(cli):
@@ -55,7 +56,10 @@ def test_human_output(cli):
         (["ik", "--pose", "0", "-0.3", "0"], "rods of chain 1 cannot reach"),
         (["statics", "--pose", "0", "-0.3", "0"], "rods of chain 1 cannot reach"),
         (["fk", "--sliders", "0", "0", "1"], "cannot meet"),
-        (["ik", "--config", "/nonexistent.toml", "--pose", "0", "0", "0"], "cannot read robot file"),
+        (
+            ["ik", "--config", "/nonexistent.toml", "--pose", "0", "0", "0"],
+            "cannot read robot file",
+        ),
     ],
 )
 def test_bad_input_exits_2_with_one_sentence(cli, argv, message):

@@ -47,7 +47,7 @@ def _config(tmp_path, kpv, tiv, kpp):
 
 
 def test_frf_and_codegen_are_registered():
-    """frf and codegen are in the command table with their modules."""
+    """The frf and codegen commands are in the command table with their modules."""
     assert cli_main.COMMANDS["frf"].module == "frf"
     assert cli_main.COMMANDS["codegen"].module == "codegen"
 
@@ -172,7 +172,7 @@ def test_bad_robot_file_exits_2(run, tmp_path):
 
 
 def test_frequencies_are_required(run):
-    """frf without --freqs or --logspace exits 2 with one line."""
+    """An frf call without --freqs or --logspace exits 2 with one line."""
     status, out, err = run("frf", "--no-mechanics", "--input", "position_ref_1", "--output",
                            "slider_1")
     assert status == 2 and out == "" and len(err.strip().splitlines()) == 1

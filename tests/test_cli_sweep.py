@@ -14,6 +14,7 @@ from pinflex.sweep.montecarlo import draw_parameters
 
 
 def test_montecarlo_command_writes_the_seeded_draws(cli, tmp_path):
+    """`pinflex montecarlo` writes the seeded draws and each drawn robot's modes."""
     out = tmp_path / "mc.parquet"
     argv = ["montecarlo", "--dist", "rod.mass", "normal", 0.032, 0.002, "--draws", 3,
             "--seed", 5, "--pose", 0.01, 0, 0, "--modes", 2, "--out", out, "--workers", 1,
@@ -34,6 +35,7 @@ def test_montecarlo_command_writes_the_seeded_draws(cli, tmp_path):
 
 
 def test_sweep_command_runs_the_product(cli, tmp_path):
+    """`pinflex sweep` runs the Cartesian product of the --set values."""
     out = tmp_path / "sw.parquet"
     status, text, err = cli("sweep", "--set", "slider.mass", 0.3, 0.5, "--set",
                             "rod.modes_per_plane", 1, 2, "--modes", 1, "--out", out,
@@ -61,5 +63,6 @@ def test_sweep_command_runs_the_product(cli, tmp_path):
     ],
 )
 def test_bad_input_exits_2(cli, tmp_path, argv, message):
+    """Bad sweep or Monte Carlo arguments exit 2 with their message."""
     status, out, err = cli(*argv, "--out", tmp_path / "s.parquet", "--workers", 1)
     assert status == 2 and out == "" and message in err, err

@@ -97,8 +97,10 @@ def test_zero_modes_gives_pinocchio_rigid_body(section) -> None:
 @pytest.mark.parametrize("boundary", ["clamped-free", "pinned-pinned", "free-free"])
 def test_assembly_equals_brute_force_lagrangian(boundary: str, stiffening: bool, modes: int,
                                                 axial: bool) -> None:
-    """Structured M_b, h_b (moment contractions) equal AD of the brute-force quadrature
-    Lagrangian at independent Gauss points (also without bending modes: axial only).
+    """Structured M_b, h_b (moment contractions) equal AD of a brute-force Lagrangian.
+
+    The quadrature Lagrangian is evaluated at independent Gauss points (also without
+    bending modes: axial only).
     """
     body = FlexibleBody(rod(boundary=boundary, modes_per_plane=modes, axial_mode=axial,
                             geometric_stiffening=stiffening))

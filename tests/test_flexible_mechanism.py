@@ -103,7 +103,7 @@ def _rk4(mech, q, v, eta, etad, dt):
     k3 = (s3[1], s3[3], *f(*s3))
     s4 = advance(k3, dt)
     k4 = (s4[1], s4[3], *f(*s4))
-    comb = [(a + 2 * b + 2 * c + d) / 6 for a, b, c, d in zip(k1, k2, k3, k4)]
+    comb = [(a + 2 * b + 2 * c + d) / 6 for a, b, c, d in zip(k1, k2, k3, k4, strict=True)]
     return advance(comb, dt)
 
 

@@ -69,7 +69,7 @@ def test_defective_matrix_falls_back_to_solve():
 
 
 def test_linearize_matches_central_differences():
-    """linearize's A, B, C, D equal central differences of a CasADi pendulum function."""
+    """The A, B, C, D of linearize equal central differences of a CasADi pendulum function."""
     x, u = ca.SX.sym("x", 2), ca.SX.sym("u")
     xdot = ca.vertcat(x[1], -9.81 * ca.sin(x[0]) - 0.3 * x[1] + u * ca.cos(x[0]))
     y = ca.vertcat(ca.sin(x[0]) * x[1], u**2)
@@ -98,7 +98,7 @@ def test_linearize_matches_central_differences():
 
 
 def test_select_and_names():
-    """select picks the named inputs and outputs in order; unknown names are refused."""
+    """A selection keeps the named inputs and outputs in order; unknown names are refused."""
     model = _random_stable()
     sub = model.select(["u1"], ["y2", "y0"])
     assert sub.input_names == ("u1",) and sub.output_names == ("y2", "y0")

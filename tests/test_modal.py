@@ -150,7 +150,10 @@ def _minimal_fd(delta: Delta, pose: np.ndarray) -> tuple[np.ndarray, np.ndarray]
 
     steps = np.concatenate([np.full(3, 1e-7), np.full(nf, 1e-8), np.full(3, 1e-5)])
     fd = np.column_stack(
-        [(accel(y0 + h * e) - accel(y0 - h * e)) / (2 * h) for h, e in zip(steps, np.eye(len(y0)))]
+        [
+            (accel(y0 + h * e) - accel(y0 - h * e)) / (2 * h)
+            for h, e in zip(steps, np.eye(len(y0)), strict=True)
+        ]
     )
     mass, stiff, _, jac = mm.matrices(eq)
     basis = scipy.linalg.null_space(jac)
@@ -182,9 +185,11 @@ FOUR_BAR_SPRING = """<?xml version="1.0"?>
   <joint name="crank" type="revolute"><parent link="ground"/><child link="crank"/>
     <axis xyz="0 1 0"/><limit effort="0" velocity="10" lower="-10" upper="10"/></joint>
   <joint name="coupler" type="revolute"><parent link="crank"/><child link="coupler"/>
-    <origin xyz="{a} 0 0"/><axis xyz="0 1 0"/><limit effort="0" velocity="10" lower="-10" upper="10"/></joint>
+    <origin xyz="{a} 0 0"/><axis xyz="0 1 0"/>
+    <limit effort="0" velocity="10" lower="-10" upper="10"/></joint>
   <joint name="rocker" type="revolute"><parent link="ground"/><child link="rocker"/>
-    <origin xyz="{d} 0 0"/><axis xyz="0 1 0"/><limit effort="0" velocity="10" lower="-10" upper="10"/></joint>
+    <origin xyz="{d} 0 0"/><axis xyz="0 1 0"/>
+    <limit effort="0" velocity="10" lower="-10" upper="10"/></joint>
   <pinflex:extension>
     <pinflex:loop_closure name="pin" link1="coupler" xyz1="{b} 0 0" link2="rocker" xyz2="{c} 0 0"/>
     <pinflex:spring name="diagonal" link1="crank" xyz1="{a} 0 0" link2="ground" xyz2="{d} 0 0"
@@ -312,12 +317,14 @@ def test_clamped_free_link_on_a_revolute_joint():
     length, rho_a = 0.5, 7850.0 * 9.0e-5
     ei_y, ei_z = 2e11 * 6.75e-9, 2e11 * 6.75e-11
     to_hz = lambda bl, ei: bl**2 / length**2 * math.sqrt(ei / rho_a) / (2 * math.pi)  # noqa: E731
-    in_plane = [f for f, lab in zip(res.frequencies_hz, res.labels) if "plane 1" in lab]
-    out_plane = [f for f, lab in zip(res.frequencies_hz, res.labels) if "plane 2" in lab]
+    labelled = list(zip(res.frequencies_hz, res.labels, strict=True))
+    in_plane = [f for f, lab in labelled if "plane 1" in lab]
+    out_plane = [f for f, lab in labelled if "plane 2" in lab]
     flap = to_hz(characteristic_roots("clamped-free", 4), ei_y)
     assert np.max(np.abs(np.array(out_plane[:4]) / flap - 1)) < 1e-12
     hinge = _hinged_beam_roots(length, ei_z, rho_a, 7850.0 * length * 6.75e-11, 3)
-    assert _hinged_beam_roots(length, ei_z, rho_a, 0.0, 1)[0] == pytest.approx(3.926602312, abs=1e-9)
+    pinned_free = _hinged_beam_roots(length, ei_z, rho_a, 0.0, 1)[0]
+    assert pinned_free == pytest.approx(3.926602312, abs=1e-9)
     exact = to_hz(hinge, ei_z)
     errors = np.array(in_plane[:3]) / exact - 1
     assert np.all(errors > -1e-12)  # Ritz: from above
@@ -325,7 +332,7 @@ def test_clamped_free_link_on_a_revolute_joint():
 
 
 def test_count_limits_the_modes():
-    """count = 5 returns five frequencies, labels and shapes."""
+    """A count of 5 returns five frequencies, labels and shapes."""
     res = REFERENCE.modes(OFF, count=5)
     assert len(res.frequencies_hz) == len(res.labels) == res.shapes.shape[1] == 5
 

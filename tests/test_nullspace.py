@@ -9,6 +9,7 @@ from pinflex.linear.nullspace import null_space
 
 
 def test_null_space_is_scipys_basis_bit_for_bit():
+    """The basis is scipy's bit for bit and orthonormal to 1e-14, at full and deficient rank."""
     rng = np.random.default_rng(7)
     full = rng.standard_normal((18, 48))
     deficient = rng.standard_normal((5, 3)) @ rng.standard_normal((3, 9))  # rank 3
@@ -21,4 +22,5 @@ def test_null_space_is_scipys_basis_bit_for_bit():
 
 
 def test_no_rows_have_the_whole_space_as_null_space():
+    """A matrix without rows has the identity as null-space basis."""
     np.testing.assert_array_equal(null_space(np.zeros((0, 4))), np.eye(4))

@@ -46,7 +46,9 @@ def test_frames_follow_the_paper():
 
 def test_toml_round_trip(tmp_path):
     """Writing parameters to TOML and loading them back gives the same parameters."""
-    p = parameters_from_dict({"rod": {"mass": 0.04, "modes_per_plane": 3}, "control": {"kpp": 6000}})
+    p = parameters_from_dict(
+        {"rod": {"mass": 0.04, "modes_per_plane": 3}, "control": {"kpp": 6000}}
+    )
     path = tmp_path / "robot.toml"
     path.write_text(p.to_toml())
     assert load_parameters(path) == p

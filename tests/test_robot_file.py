@@ -15,6 +15,7 @@ ROTARY = {"robot": {"kind": "rotary_delta"}}
 
 
 def test_kinds_and_defaults(tmp_path) -> None:
+    """Robot-file kinds give their default parameters and the rotary spec's derived numbers."""
     assert robot_file_from_dict({}) == DeltaParameters()
     assert robot_file_from_dict({"robot": {"kind": "linear_delta"}}) == DeltaParameters()
     p = robot_file_from_dict(ROTARY)
@@ -35,6 +36,7 @@ def test_kinds_and_defaults(tmp_path) -> None:
 
 
 def test_urdf_kind(tmp_path) -> None:
+    """A [robot] urdf file resolves its URDF and package dirs and keeps its overrides."""
     (tmp_path / "meshes").mkdir()
     (tmp_path / "robot.urdf").write_text("<robot name='x'/>")
     f = tmp_path / "robot.toml"
@@ -82,11 +84,13 @@ def test_urdf_kind(tmp_path) -> None:
     ({"robot": {"urdf": 5}}, "robot.urdf = 5: expected a path"),
 ])
 def test_bad_robot_files(data, match) -> None:
+    """Bad robot files are refused with their messages."""
     with pytest.raises(ConfigError, match=match):
         robot_file_from_dict(data)
 
 
 def test_bad_urdf_files(tmp_path) -> None:
+    """Bad URDF robot files (sections, keys, values, package dirs) are refused."""
     (tmp_path / "r.urdf").write_text("<robot name='x'/>")
     base = {"robot": {"urdf": "r.urdf"}}
     cases = [

@@ -32,6 +32,7 @@ POSES = ((0.0, 0.0, -0.55), (0.10, -0.05, -0.60), (-0.12, 0.08, -0.48))
 
 @pytest.fixture(scope="module", params=("rigid", "elastic"))
 def models(request):
+    """The rotary Delta and its independent finite-element model, axial rods rigid or elastic."""
     axial = request.param
     robot = RotaryDelta(RotaryDeltaParameters().with_values(**{"rod.axial": axial}))
     return robot, FERotaryDelta(RotaryDeltaSpec(rod_axial=axial), n_elements=N_ELEMENTS)
@@ -39,6 +40,7 @@ def models(request):
 
 @pytest.mark.parametrize("pose", POSES)
 def test_first_twenty_modes_match_the_fe_model(models, pose) -> None:
+    """The first twenty modes equal the finite-element model's to MODES_VS_FE_REL."""
     robot, fe = models
     expected = fe.frequencies(np.array(pose), count=N_COMPARED)[:N_COMPARED]
     modes = robot.modes(np.array(pose))

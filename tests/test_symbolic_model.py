@@ -22,7 +22,10 @@ def sym(delta):
 def _state(delta, seed):
     rng = np.random.default_rng(seed)
     q = delta.configuration(np.array([0.02, -0.01, 0.03])) + 1e-3 * rng.standard_normal(21)
-    return q, 1e-4 * rng.standard_normal(24), rng.standard_normal(21), 0.01 * rng.standard_normal(24)
+    eta = 1e-4 * rng.standard_normal(24)
+    v = rng.standard_normal(21)
+    etad = 0.01 * rng.standard_normal(24)
+    return q, eta, v, etad
 
 
 @pytest.mark.parametrize("seed", [0, 1])
@@ -49,7 +52,7 @@ def test_energy_matches(delta, sym):
 
 
 def test_drift_is_second_derivative_of_closure(delta, sym):
-    """The drift gamma = d2phi/dt2 - J xdd along x(t) = x + t xd (xdd = 0), by central difference."""
+    """Drift gamma = d2phi/dt2 - J xdd along x(t) = x + t xd (xdd = 0), by central difference."""
     q, eta, v, etad = _state(delta, 3)
     h = 1e-4
     phi = [np.array(sym.function(q + k * h * v, eta + k * h * etad, v, etad)[2]).ravel()

@@ -194,8 +194,10 @@ def test_flexible_rods_have_the_pinned_pinned_modes(tmp_path) -> None:
 
 
 def test_calibration_of_the_third_robot_inverts_the_closed_form(robot) -> None:
-    """Calibrate on a URDF robot: its transmission (read from the extension, exact
-    sensitivity) fitted to the closed-form z mode of another transmission comes back.
+    """Calibration on a URDF robot recovers the transmission behind a closed-form z mode.
+
+    Its transmission (read from the extension, exact sensitivity) fitted to the
+    closed-form z mode of another transmission comes back.
     """
     from pinflex.calibration.fit import calibrate, parameter_value
 

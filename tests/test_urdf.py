@@ -40,7 +40,7 @@ def _same_xml(a: etree._Element, b: etree._Element, path: str = "") -> None:
     ca = [c for c in a if isinstance(c.tag, str)]
     cb = [c for c in b if isinstance(c.tag, str)]
     assert len(ca) == len(cb), here
-    for x, y in zip(ca, cb):
+    for x, y in zip(ca, cb, strict=True):
         _same_xml(x, y, here)
 
 
@@ -104,10 +104,24 @@ def _with_extension(body: str) -> str:
     ("body", "message"),
     [
         ("<pinflex:gear/>", "unknown element"),
-        ('<pinflex:spring name="s" link1="a" xyz1="0 0 0" link2="a" xyz2="0 0 0" stiffness="-1" rest_length="0"/>', "stiffness, rest_length and damping >= 0"),
-        ('<pinflex:loop_closure name="c" link1="a" xyz1="0 0 0" link2="a"/>', "lacks the attribute 'xyz2'"),
-        ('<pinflex:loop_closure name="c" link1="a" xyz1="0 0" link2="a" xyz2="0 0 0"/>', "needs 3 numbers"),
-        ('<pinflex:loop_closure name="c" type="weld" link1="a" xyz1="0 0 0" link2="a" xyz2="0 0 0"/>', "only 'point'"),
+        (
+            '<pinflex:spring name="s" link1="a" xyz1="0 0 0" link2="a" xyz2="0 0 0" '
+            'stiffness="-1" rest_length="0"/>',
+            "stiffness, rest_length and damping >= 0",
+        ),
+        (
+            '<pinflex:loop_closure name="c" link1="a" xyz1="0 0 0" link2="a"/>',
+            "lacks the attribute 'xyz2'",
+        ),
+        (
+            '<pinflex:loop_closure name="c" link1="a" xyz1="0 0" link2="a" xyz2="0 0 0"/>',
+            "needs 3 numbers",
+        ),
+        (
+            '<pinflex:loop_closure name="c" type="weld" link1="a" xyz1="0 0 0" link2="a" '
+            'xyz2="0 0 0"/>',
+            "only 'point'",
+        ),
         ('<pinflex:actuator name="d" joint="j" gear_ratio="fast"/>', "is not a number"),
     ],
 )
@@ -143,9 +157,11 @@ FOUR_BAR = f"""<?xml version="1.0"?>
   <joint name="crank" type="revolute"><parent link="ground"/><child link="crank"/>
     <axis xyz="0 0 1"/><limit effort="10" velocity="10" lower="-10" upper="10"/></joint>
   <joint name="coupler" type="revolute"><parent link="crank"/><child link="coupler"/>
-    <origin xyz="0.1 0 0"/><axis xyz="0 0 1"/><limit effort="0" velocity="10" lower="-10" upper="10"/></joint>
+    <origin xyz="0.1 0 0"/><axis xyz="0 0 1"/>
+    <limit effort="0" velocity="10" lower="-10" upper="10"/></joint>
   <joint name="rocker" type="revolute"><parent link="ground"/><child link="rocker"/>
-    <origin xyz="0.25 0 0"/><axis xyz="0 0 1"/><limit effort="0" velocity="10" lower="-10" upper="10"/></joint>
+    <origin xyz="0.25 0 0"/><axis xyz="0 0 1"/>
+    <limit effort="0" velocity="10" lower="-10" upper="10"/></joint>
   <pinflex:extension>
     <pinflex:loop_closure name="pin" link1="coupler" xyz1="0.3 0 0" link2="rocker" xyz2="0.2 0 0"/>
     <pinflex:actuator name="motor" joint="crank" transmission="1" gear_ratio="1"

@@ -125,6 +125,7 @@ def shots(tmp_path_factory):
 
 
 def test_frame_is_not_blank(shots):
+    """Each browser screenshot is sized, at least 3 % drawn and of 8 or more colour classes."""
     _, images, _ = shots
     for name, img in images.items():
         assert img.shape == (HEIGHT, WIDTH, 3)
@@ -136,6 +137,7 @@ def test_frame_is_not_blank(shots):
 
 @pytest.mark.parametrize("name", ["rest", "mode"])
 def test_rods_are_where_the_model_says(shots, name):
+    """Over 97 % of the rod pixels lie within NEAR_PX of the model's projected rods."""
     pages, images, _ = shots
     viewer, q, eta = pages[name]
     mask = rod_mask(images[name])
@@ -148,6 +150,7 @@ def test_rods_are_where_the_model_says(shots, name):
 
 
 def test_mode_frame_differs_from_rest(shots):
+    """The mode frame differs from rest and its rods lie off the rest rods."""
     pages, images, _ = shots
     rest, mode = images["rest"], images["mode"]
     changed = np.any(np.abs(mode - rest) > 40, axis=2)
