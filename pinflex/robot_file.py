@@ -64,6 +64,27 @@ class UrdfRobotFile:
     kind = "urdf"
     """The robot kind."""
 
+    def with_values(self, **dotted: Any) -> UrdfRobotFile:
+        """A copy with some overrides changed, by dotted key (``"control.kpp"``, ``"drive.*"``).
+
+        Raises:
+            ConfigError: a key outside [drive] and [control], or a non-physical value.
+        """
+        tables = {"drive": (dict(self.drive), DRIVE_KEYS),
+                  "control": (dict(self.control), CONTROL_KEYS)}
+        for key, value in dotted.items():
+            section, _, name = key.partition(".")
+            if section not in tables or name not in tables[section][1]:
+                raise ConfigError(
+                    f"unknown key '{key}'; a [robot] urdf file overrides [drive] "
+                    f"({', '.join(DRIVE_KEYS)}) and [control] ({', '.join(CONTROL_KEYS)})",
+                    key=key,
+                )  # fmt: skip
+            tables[section][0][name] = _coerce(key, value, 0.0)
+        drive, control = tables["drive"][0], tables["control"][0]
+        _check_overrides(drive, control)
+        return UrdfRobotFile(self.urdf, drive, control, self.package_dirs)
+
     def to_toml(self) -> str:
         """The robot file as TOML text (absolute paths)."""
         lines = ["[robot]", f'urdf = "{self.urdf.as_posix()}"']
@@ -140,11 +161,16 @@ def urdf_robot_from_dict(data: Mapping[str, Any], base_dir: str | Path = ".") ->
             )
     drive = _overrides(data, "drive", DRIVE_KEYS)
     control = _overrides(data, "control", CONTROL_KEYS)
+    _check_overrides(drive, control)
+    return UrdfRobotFile(urdf, drive, control, package_dirs)
+
+
+def _check_overrides(drive: Mapping[str, float], control: Mapping[str, float]) -> None:
+    """Refuse a non-physical override (friction and gains may be 0; T_iv and the rest > 0)."""
     for key, value in drive.items():
         (non_negative if key == "friction" else positive)(f"drive.{key}", value)
     for key, value in control.items():
         (positive if key == "tiv" else non_negative)(f"control.{key}", value)
-    return UrdfRobotFile(urdf, drive, control, package_dirs)
 
 
 def robot_file_from_dict(data: Mapping[str, Any], base_dir: str | Path = ".") -> RobotFile:
