@@ -17,9 +17,11 @@ from pinflex.cli.common import (
     check_outputs,
     emit,
     fmt,
-    linear_delta,
+    parameters,
+    robot,
     warn_unstable,
 )
+from pinflex.cli.common import pose as common_pose
 from pinflex.cli.progress import add_progress_option, progress_bar
 from pinflex.exceptions import ConfigError
 
@@ -36,19 +38,22 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p = subparsers.add_parser(
         "tune",
         description=(
-            "Maximise the -3 dB bandwidth of platform_z for equal position references "
-            "(coupled linear model, mechanism included) at --pose over k_pp, k_pv, T_iv "
+            "Maximise the -3 dB bandwidth of platform_z (the end effector's z) for the position "
+            "references that move it along z (equal ones on the linear Delta; coupled linear "
+            "model, mechanism included) at --pose over k_pp, k_pv, T_iv, the same on every "
+            "actuator (positions in m, or rad on revolute actuators) "
             "(SLSQP on log gains with exact gradients), subject to the limits at --pose, "
             "at every --extra-pose and at the --worst poses of a coupled workspace map "
             "(lowest first frequency): damping ratio of every closed-loop mode, compliance "
             "peak |platform_z/platform_force_z| over the clamped-rotor static compliance, "
             "gain and phase margins of the velocity and position loops of every chain "
             "(broken at the chain's controller output, mechanism included). Writes the "
-            "robot file with the tuned gains to --out and compares with the paper's sets."
+            "robot file with the tuned gains in its own [control] table to --out and, on the "
+            "linear Delta, compares with the paper's sets. Any robot kind."
         ),
     )
     add_config(p)
-    add_pose(p, required=False)
+    add_pose(p, required=False, home=True)
     p.add_argument("--out", metavar="FILE", required=True,
                    help="robot file (TOML) to write with the tuned gains")
     p.add_argument("--extra-pose", nargs=3, type=float, action="append", default=[],
@@ -58,6 +63,10 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                         "default 2)")
     p.add_argument("--map-grid", nargs=3, type=int, default=[5, 5, 1],
                    metavar=("NX", "NY", "NZ"), help="grid of the map (default 5 5 1)")
+    p.add_argument("--map-bounds", nargs=6, type=float, default=None,
+                   metavar=("XMIN", "XMAX", "YMIN", "YMAX", "ZMIN", "ZMAX"),
+                   help="box of the map [m] (default: the kind's workspace box; a [robot] "
+                        "urdf robot has none: give it, or --worst 0)")
     p.add_argument("--workers", type=int, default=None, metavar="N",
                    help="processes of the map (default: one per core)")
     p.add_argument("--min-damping", type=float, default=limits.min_damping, metavar="ZETA",
@@ -83,17 +92,21 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--max-sensitivity", type=float, default=limits.max_sensitivity,
                    metavar="MS", help="largest sensitivity peak max 1/|1+L| of every loop "
                                       f"(default {limits.max_sensitivity:g} = 6 dB)")
-    p.add_argument("--max-noise-gain", type=float, default=None, metavar="V_PER_M",
-                   help="largest high-frequency gain k_pv k_pp from slider noise to voltage "
-                        "[V/m] (default: 1 %% of the supply voltage per micrometre)")
-    p.add_argument("--step", type=float, default=limits.step_m, metavar="M",
-                   help="position step [m] whose first-instant voltage k_pv k_pp step must "
-                        f"stay within the supply voltage (default {limits.step_m:g})")
+    p.add_argument("--max-noise-gain", type=float, default=None, metavar="V_PER_UNIT",
+                   help="largest high-frequency gain k_pv k_pp from position-measurement "
+                        "noise to voltage [V/m, or V/rad on revolute actuators] (default: 1 %% "
+                        "of the supply voltage per micrometre or microradian)")
+    p.add_argument("--step", type=float, default=limits.step_m, metavar="M_OR_RAD",
+                   help="position step [m, or rad on revolute actuators] whose first-instant "
+                        "voltage k_pv k_pp step must stay within the supply voltage "
+                        f"(default {limits.step_m:g})")
     p.add_argument("--check-move", action="store_true",
-                   help="simulate the default point_to_point move with the tuned gains on the "
-                        "nonlinear model (RK4, compiled once) and report peak voltage, current "
-                        "and motor speed against the [drive] limits")
-    for name, unit, (lo, hi) in (("kpp", "(rad/s)/m", bounds.kpp), ("kpv", "V s/rad", bounds.kpv),
+                   help="simulate the default point_to_point move (from the home pose, in "
+                        "end-effector space) with the tuned gains on the nonlinear model (RK4, "
+                        "compiled once) and report peak voltage, current and motor speed "
+                        "against the drive limits")
+    for name, unit, (lo, hi) in (("kpp", "(rad/s)/m or /rad", bounds.kpp),
+                                 ("kpv", "V s/rad", bounds.kpv),
                                  ("tiv", "s", bounds.tiv)):
         p.add_argument(f"--{name}-range", nargs=2, type=float, default=[lo, hi],
                        metavar=("LO", "HI"),
@@ -114,6 +127,22 @@ def _check(args: argparse.Namespace) -> None:
     if args.workers is not None and args.workers < 1:
         raise ConfigError(f"--workers {args.workers}: must be a whole number >= 1",
                           key="--workers")
+
+
+def _map_bounds(args: argparse.Namespace, params) -> np.ndarray | None:
+    """The map's box (3, 2) [m]: ``--map-bounds``, else the kind's (None).
+
+    Raises:
+        ConfigError: a robot without a workspace box, ``--worst`` > 0 and no ``--map-bounds``.
+    """
+    if args.map_bounds is not None:
+        return np.asarray(args.map_bounds, dtype=float).reshape(3, 2)
+    if args.worst > 0 and params.kind == "urdf":
+        raise ConfigError(
+            f"--worst {args.worst}: a [robot] urdf robot has no default workspace box to map; "
+            "give --map-bounds XMIN XMAX YMIN YMAX ZMIN ZMAX, or --worst 0", key="--worst",
+        )  # fmt: skip
+    return None
 
 
 def _limits(args: argparse.Namespace):
@@ -152,14 +181,15 @@ def _assessment(a) -> dict[str, Any]:
                        for c in a.checks}}
 
 
-def _table(res) -> list[str]:
+def _table(res, stem: str) -> list[str]:
     cols = [("tuned", res.tuned), ("paper best", res.paper_best), ("start", res.start)]
+    cols = [(name, a) for name, a in cols if a is not None]
     lines = [f"{'':34s}" + "".join(f"{name:>16s}" for name, _ in cols)]
     for key in ("kpp", "kpv", "tiv"):
         lines.append(f"{key:34s}" + "".join(f"{a.gains[key]:16.6g}" for _, a in cols))
     lines.append(f"{'bandwidth platform_z [Hz]':34s}"
                  + "".join(f"{a.bandwidth_hz:16.5g}" for _, a in cols))
-    lines.append(f"{'bandwidth slider_1 [Hz]':34s}"
+    lines.append(f"{f'bandwidth {stem}_1 [Hz]':34s}"
                  + "".join(f"{a.slider_bandwidth_hz:16.5g}" for _, a in cols))
     for k, check in enumerate(res.tuned.checks):
         row = f"{check.name + ' (' + format(check.limit, 'g') + ')':34s}"
@@ -168,6 +198,11 @@ def _table(res) -> list[str]:
             row += f"{c.value:15.5g}{'' if c.satisfied else '!'}" + (" " if c.satisfied else "")
         lines.append(row)
     return lines
+
+
+OBJECTIVE = ("-3 dB bandwidth of platform_z for the position references that move the end "
+             "effector along z (equal position_ref_1..3 on the linear Delta) at design_pose")
+"""What ``tune`` maximises (its JSON's ``objective``)."""
 
 
 def _progress(line: str) -> None:
@@ -179,28 +214,38 @@ def run(args: argparse.Namespace) -> int:
     """Run ``pinflex tune``."""
     _check(args)
     check_outputs(args, {"--out": args.out})
-    params = linear_delta(args, "tune")
+    params = parameters(args)
     limits, bounds = _limits(args)
+    map_box = _map_bounds(args, params)
     from pinflex.sweep.engine import RunOptions
-    from pinflex.tuning.optimize import TuningProblem, tune, worst_poses, write_tuned_robot
+    from pinflex.tuning.optimize import (
+        TuningProblem,
+        position_unit,
+        tune,
+        worst_poses,
+        write_tuned_robot,
+    )
 
-    pose = np.asarray(args.pose, dtype=float)
+    rob = robot(args, params)
+    unit = position_unit(rob)
+    pose = common_pose(args, rob)
     from pinflex.coupled.linearization import coupled_linear_model
     from pinflex.coupled.system import CoupledSystem
 
-    warn_unstable(args, coupled_linear_model(CoupledSystem(params, "position"), pose),
+    warn_unstable(args, coupled_linear_model(CoupledSystem(rob, "position"), pose),
                   f"the position loop of the robot file's gains (the start) at pose "
                   f"{pose.tolist()} m")
     extra = [np.asarray(p, dtype=float) for p in args.extra_pose]
     map_bar = progress_bar(args, "points", prefix="pinflex tune: map")
     worst = worst_poses(params, args.worst, tuple(args.map_grid),
-                        RunOptions(workers=args.workers, progress=map_bar))
+                        RunOptions(workers=args.workers, progress=map_bar), map_box)
     poses = np.vstack([pose, *extra, *worst]) if (extra or len(worst)) else pose[None, :]
-    problem = TuningProblem(params, poses, limits, bounds)
+    problem = TuningProblem(rob, poses, limits, bounds)
     res = tune(problem, progress=None if args.no_progress else _progress)
     out = write_tuned_robot(params, res.tuned.gains, args.out)
+    pb = res.paper_best
     result = {
-        "tuned": _assessment(res.tuned), "paper_best": _assessment(res.paper_best),
+        "tuned": _assessment(res.tuned), "paper_best": None if pb is None else _assessment(pb),
         "start": _assessment(res.start), "paper_sets": [_assessment(a) for a in res.paper],
         "limiting": res.limiting, "active_bounds": res.active_bounds,
         "limits": {"min_damping": limits.min_damping, "max_peak_ratio": limits.max_peak_ratio,
@@ -209,59 +254,85 @@ def run(args: argparse.Namespace) -> int:
                    "min_position_phase_margin_deg": limits.min_position_phase_margin_deg,
                    "cascade_ratio": limits.cascade_ratio,
                    "max_sensitivity": limits.max_sensitivity,
-                   "max_noise_gain_v_per_m": limits.limit("noise_gain",
-                                                          params.drive.supply_voltage),
+                   "max_noise_gain_v_per_m": limits.limit("noise_gain", problem.supply_voltage),
                    "step_m": limits.step_m},
+        "position_unit": unit,
         "bounds": {"kpp": list(bounds.kpp), "kpv": list(bounds.kpv), "tiv": list(bounds.tiv)},
         "poses": res.poses, "design_pose": pose, "iterations": res.iterations,
         "seconds": res.seconds, "out": str(out),
-        "objective": "-3 dB bandwidth of platform_z for equal position_ref_1..3 at design_pose",
+        "objective": OBJECTIVE,
     }
     move_check = _move_check(params, res.tuned.gains) if args.check_move else None
     if move_check is not None:
         result["move_check"] = move_check
-    pb = res.paper_best
     lines = [
-        f"tuned at pose {fmt(pose, 4)} m; limits checked at {len(poses)} poses: "
-        + ", ".join(fmt(p, 4) for p in poses),
-        *_table(res),
+        f"tuned at pose {fmt(pose, 4)} m (actuator positions in {unit}); limits checked at "
+        f"{len(poses)} poses: " + ", ".join(fmt(p, 4) for p in poses),
+        *_table(res, rob.actuator_signal),
         "('!' marks a limit not met)",
         f"limiting: {res.limiting}",
-        f"bandwidth {res.tuned.bandwidth_hz:.4g} Hz vs the paper's best set "
-        f"(kpp {pb.gains['kpp']:g}, kpv {pb.gains['kpv']:g}, tiv {pb.gains['tiv']:g}) "
-        f"{pb.bandwidth_hz:.4g} Hz ({res.tuned.bandwidth_hz / pb.bandwidth_hz:.3g}x); the paper's "
-        f"set {'meets' if pb.feasible else 'does not meet'} the limits",
-        f"SLSQP: {res.iterations} iterations, {res.seconds:.2f} s; wrote {out}",
     ]
+    if pb is not None:
+        lines.append(
+            f"bandwidth {res.tuned.bandwidth_hz:.4g} Hz vs the paper's best set "
+            f"(kpp {pb.gains['kpp']:g}, kpv {pb.gains['kpv']:g}, tiv {pb.gains['tiv']:g}) "
+            f"{pb.bandwidth_hz:.4g} Hz ({res.tuned.bandwidth_hz / pb.bandwidth_hz:.3g}x); the "
+            f"paper's set {'meets' if pb.feasible else 'does not meet'} the limits")
+    else:
+        lines.append(f"bandwidth {res.tuned.bandwidth_hz:.4g} Hz against "
+                     f"{res.start.bandwidth_hz:.4g} Hz at the robot file's gains")
+    lines.append(f"SLSQP: {res.iterations} iterations, {res.seconds:.2f} s; wrote {out}")
     if move_check is not None:
         mc = move_check
         lines.append("nonlinear move with the tuned gains: peak voltage "
-                     f"{mc['peak_voltage_v']:.4g} V (limit {mc['voltage_limit_v']:g}), current "
-                     f"{mc['peak_current_a']:.4g} A (limit {mc['current_limit_a']:g}), motor speed "
+                     f"{mc['peak_voltage_v']:.4g} V (limit {_limit(mc['voltage_limit_v'])}), "
+                     f"current {mc['peak_current_a']:.4g} A (limit "
+                     f"{_limit(mc['current_limit_a'])}), motor speed "
                      f"{mc['peak_motor_speed_rad_s']:.4g} rad/s (limit "
-                     f"{mc['motor_speed_limit_rad_s']:g}): "
+                     f"{_limit(mc['motor_speed_limit_rad_s'])}): "
                      f"{'within' if mc['within_limits'] else 'OUTSIDE'} the limits")
     emit(args, result, "\n".join(lines))
     return 0
 
 
-def _move_check(params, gains: dict[str, float]) -> dict[str, Any]:
-    """The default point_to_point move with the gains, on the nonlinear model (RK4)."""
-    import dataclasses
+def _limit(value: float | None) -> str:
+    return "none stated" if value is None else f"{value:g}"
 
+
+def _drive_limit(cs, params, key: str) -> float | None:
+    """The smallest ``key`` of the actuators' drives, else the robot file's [drive] (None)."""
+    values = [a.drive.get(key) for a in cs.robot.robot.actuated]
+    if all(v is not None for v in values):
+        return float(min(values))
+    table = getattr(params, "drive", None)
+    value = table.get(key) if isinstance(table, dict) else getattr(table, key, None)
+    return None if value is None else float(value)
+
+
+def _move_check(params, gains: dict[str, float]) -> dict[str, Any]:
+    """The default point_to_point move with the gains, on the nonlinear model (RK4).
+
+    The move starts at the robot's home pose (end-effector space, as ``pinflex simulate``
+    builds it); a limit the robot does not state (the rotary Delta's current and motor
+    speed) is reported as None and not judged.
+    """
+    from pinflex.cli.simulate import _trajectory
     from pinflex.coupled.system import CoupledSystem
     from pinflex.motion.shaping import verify_move
-    from pinflex.motion.trajectories import trajectory_by_name
+    from pinflex.tuning.optimize import tuned_parameters
 
-    tuned = dataclasses.replace(params, control=dataclasses.replace(params.control, **gains))
+    tuned = tuned_parameters(params, gains)
     cs = CoupledSystem(tuned, "position")
-    check, _ = verify_move(cs, trajectory_by_name("point_to_point", tuned))
-    d = tuned.drive
-    within = (check.peak_voltage <= d.supply_voltage and check.peak_current <= d.max_current
-              and check.peak_motor_speed <= d.max_motor_speed)
+    check, _ = verify_move(cs, _trajectory("point_to_point", tuned, cs.robot))
+    limits = {key: _drive_limit(cs, tuned, key)
+              for key in ("supply_voltage", "max_current", "max_motor_speed")}
+    peaks = {"supply_voltage": check.peak_voltage, "max_current": check.peak_current,
+             "max_motor_speed": check.peak_motor_speed}
+    within = all(lim is None or peaks[k] <= lim for k, lim in limits.items())
     return {"trajectory": "point_to_point (default)", "peak_voltage_v": check.peak_voltage,
             "peak_current_a": check.peak_current,
             "peak_motor_speed_rad_s": check.peak_motor_speed,
             "residual_vibration_m": check.residual_vibration, "creep_m": check.creep,
-            "voltage_limit_v": d.supply_voltage, "current_limit_a": d.max_current,
-            "motor_speed_limit_rad_s": d.max_motor_speed, "within_limits": within}
+            "voltage_limit_v": limits["supply_voltage"],
+            "current_limit_a": limits["max_current"],
+            "motor_speed_limit_rad_s": limits["max_motor_speed"], "within_limits": within}

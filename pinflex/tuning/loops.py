@@ -11,9 +11,13 @@ k_pv / T_iv``; so with ``g = (log k_pp, log k_pv, log T_iv)``,
 
 Three configurations (:data:`CONFIGURATIONS`), all with the mechanism:
 
-- ``"closed"``: every chain in the full cascade; inputs ``position_ref_i`` [m] and
-  ``platform_force_x|y|z`` [N], outputs ``platform_x|y|z``, ``slider_i`` [m] and
-  ``motor_speed_i`` [rad/s].
+- ``"closed"``: every chain in the full cascade; inputs ``position_ref_i`` [m or rad,
+  the actuator's unit] and ``platform_force_x|y|z`` [N], outputs ``platform_x|y|z``,
+  ``<stem>_i`` (``slider_i`` [m], ``arm_i`` [rad], ...) and ``motor_speed_i`` [rad/s].
+
+Each position loop feeds back what its actuator measures (:func:`measured_rows`):
+the joint coordinate, or the motor encoder ``n l theta_m`` (as
+:meth:`pinflex.coupled.system.CoupledSystem.measured_position` does).
 - ``"velocity_cut"`` (chain ``k``): the velocity-loop transfer function, the loop of
   chain ``k`` broken at its controller output (the armature voltage) with every
   position loop open (the velocity-loop configuration, other chains' velocity loops
@@ -21,12 +25,14 @@ Three configurations (:data:`CONFIGURATIONS`), all with the mechanism:
 - ``"position_cut"`` (chain ``k``): the position-loop transfer function, broken at
   the speed command of chain ``k`` (the position controller's output), its velocity
   loop and the other chains' cascades closed: input ``speed_ref_k`` [rad/s], output
-  ``k_pp s_k`` [rad/s], ``L = k_pp s_k / omega_ref,k``.
+  ``k_pp s_k`` [rad/s] (``s_k`` the measured position), ``L = k_pp s_k / omega_ref,k``.
 
 The loop transfer functions use the negative-feedback convention (closed loop ``1 + L``).
 """
 
 from __future__ import annotations
+
+from collections.abc import Sequence
 
 import numpy as np
 
@@ -50,9 +56,14 @@ class GainLoop:
         plant: the open-loop coupled linear model (inputs ``motor_voltage_i``).
         configuration: one of :data:`CONFIGURATIONS`.
         chain: the broken chain (1-based) for the ``*_cut`` configurations.
+        stem: name stem of the actuator-position outputs (``slider``, ``arm``,
+            ``actuator``: the robot's ``actuator_signal``).
+        measured: (n_chains, n_states) rows of what each position loop measures [m or
+            rad] (:func:`measured_rows`); default the actuator positions ``<stem>_i``.
     """
 
-    def __init__(self, plant: LinearModel, configuration: str = "closed", chain: int = 1) -> None:
+    def __init__(self, plant: LinearModel, configuration: str = "closed", chain: int = 1,
+                 stem: str = "slider", measured: np.ndarray | None = None) -> None:
         if configuration not in CONFIGURATIONS:
             raise ConfigError(f"configuration = {configuration!r}: must be one of "
                              f"{', '.join(CONFIGURATIONS)}", key="configuration")
@@ -63,7 +74,11 @@ class GainLoop:
         nx = plant.n_states
         bv = np.column_stack([plant.B[:, plant.input_index(f"motor_voltage_{i}")]
                               for i in range(1, na + 1)])
-        cs = np.vstack([plant.C[plant.output_index(f"slider_{i}")] for i in range(1, na + 1)])
+        cs = (np.vstack([plant.C[plant.output_index(f"{stem}_{i}")] for i in range(1, na + 1)])
+              if measured is None else np.asarray(measured, dtype=float))
+        if cs.shape != (na, nx):
+            raise ConfigError(f"measured: expected ({na}, {nx}) rows, got {cs.shape}",
+                              key="measured")
         cw = np.vstack([plant.C[plant.output_index(f"motor_speed_{i}")]
                         for i in range(1, na + 1)])
         n = nx + na
@@ -71,7 +86,7 @@ class GainLoop:
             inputs = [f"position_ref_{i}" for i in range(1, na + 1)] + [
                 f"platform_force_{a}" for a in "xyz"]
             outputs = ["platform_x", "platform_y", "platform_z"] + [
-                f"{s}_{i}" for s in ("slider", "motor_speed") for i in range(1, na + 1)]
+                f"{s}_{i}" for s in (stem, "motor_speed") for i in range(1, na + 1)]
         elif configuration == "velocity_cut":
             inputs, outputs = [f"voltage_{chain}"], [f"velocity_controller_{chain}"]
         else:
@@ -144,4 +159,27 @@ class GainLoop:
         return self.state_space(log_gains)
 
 
-__all__ = ["CONFIGURATIONS", "GAIN_NAMES", "GainLoop"]
+def measured_rows(plant: LinearModel, measures: Sequence[str], stem: str,
+                  encoder_scales: Sequence[float]) -> np.ndarray:
+    """What each chain's position loop measures, as rows over the plant's states [m or rad].
+
+    Args:
+        plant: the open-loop coupled linear model.
+        measures: per chain ``"joint"`` (the actuator position ``<stem>_i``) or
+            ``"motor_encoder"`` (``n l theta_m``, the rotor angle ``rotor_angle_i`` scaled).
+        stem: name stem of the actuator-position outputs.
+        encoder_scales: per chain ``n l`` [m/rad] or ``n`` [-] (revolute), the encoder's
+            actuator position per rotor radian.
+    """
+    rows = []
+    for i, (measure, scale) in enumerate(zip(measures, encoder_scales, strict=True), start=1):
+        if measure == "joint":
+            rows.append(plant.C[plant.output_index(f"{stem}_{i}")])
+        else:
+            row = np.zeros(plant.n_states)
+            row[plant.state_names.index(f"rotor_angle_{i}")] = float(scale)
+            rows.append(row)
+    return np.vstack(rows)
+
+
+__all__ = ["CONFIGURATIONS", "GAIN_NAMES", "GainLoop", "measured_rows"]

@@ -1,11 +1,19 @@
 r"""Cascade gain tuning: the widest position bandwidth that meets stated limits.
 
-Decision variables ``g = (log k_pp, log k_pv, log T_iv)`` within :class:`GainBounds`
-(k_pp [(motor rad/s)/m], k_pv [V/(rad/s)], T_iv [s]); the same gains on every chain.
+Any robot (:class:`~pinflex.flexible.robot.Robot`: the linear Delta, the rotary
+Delta, a ``[robot] urdf`` robot): its coupled model, one cascade per actuator.
+Positions are in the actuators' unit: metres for prismatic actuators, radians for
+revolute ones (all actuators of one robot alike: the same gains go on every chain).
 
-Objective: the -3 dB bandwidth [Hz] of the platform's vertical motion ``platform_z``
-for equal position references on the three chains (``s_ref,i = delta``; its DC gain is
-1), with the mechanism, at the design pose (the first pose). Maximised as ``-log f_b``.
+Decision variables ``g = (log k_pp, log k_pv, log T_iv)`` within :class:`GainBounds`
+(k_pp [(motor rad/s)/m or /rad], k_pv [V/(rad/s)], T_iv [s]); the same gains on every
+chain.
+
+Objective: the -3 dB bandwidth [Hz] of the end effector's vertical motion ``platform_z``
+for the position references that move it along z (``s_ref,i = w_i delta`` with ``w_i``
+the actuator rates per unit z rate at the pose, :func:`z_reference_weights`: equal
+references on the linear Delta's vertical rails), relative to its DC gain, with the
+mechanism, at the design pose (the first pose). Maximised as ``-log f_b``.
 
 Limits (:class:`TuningLimits`), each at every pose (the design pose and the worst
 poses of a workspace map, :func:`worst_poses`), on the coupled linear model:
@@ -45,11 +53,13 @@ A practitioner's limits on top (:class:`TuningLimits`, each liftable):
   cascade, the velocity loop the slower one.
 - ``max_sensitivity`` (default 2, i.e. 6 dB): ``max 1/|1 + L|`` of every loop, the
   classical robustness bound (a modulus margin of 0.5).
-- ``max_noise_gain``: ``k_pv k_pp`` [V/m], the gain from slider-measurement noise to
-  the armature voltage above the loops' crossovers; default 1 % of the supply
-  voltage per micrometre (:data:`NOISE_QUANTUM_M`, :data:`NOISE_VOLTAGE_FRACTION`).
-- ``step_m`` (default 1 mm): a position step of this size must not saturate the
-  voltage at its first instant, ``k_pv k_pp step <= U_max`` (the drive's
+- ``max_noise_gain``: ``k_pv k_pp`` [V/m or V/rad], the gain from position-measurement
+  noise to the armature voltage above the loops' crossovers; default 1 % of the supply
+  voltage per micrometre or microradian (:data:`NOISE_QUANTUM_M`,
+  :data:`NOISE_VOLTAGE_FRACTION`).
+- ``step_m`` (default 1 mm, or 1 mrad on revolute actuators): a position step of this
+  size must not saturate the
+  voltage at its first instant, ``k_pv k_pp step <= U_max`` (the drives' smallest
   ``supply_voltage``): that is where the cascade's voltage peaks, the proportional
   kick before any motion; currents and speeds are checked afterwards on the
   nonlinear simulation of a move (``pinflex tune --check-move``) against the
@@ -64,6 +74,7 @@ The optimiser is SLSQP with exact gradients (:mod:`pinflex.tuning.response`).
 
 from __future__ import annotations
 
+import copy
 import logging
 import math
 import time
@@ -79,12 +90,13 @@ from pinflex.coupled.linearization import coupled_linear_model
 from pinflex.coupled.system import CoupledSystem
 from pinflex.exceptions import ConfigError
 from pinflex.fileio import atomic_write_text
+from pinflex.flexible.robot import Robot
 from pinflex.linear.model import LinearModel
-from pinflex.params import DeltaParameters
+from pinflex.robot_file import RobotFile
 from pinflex.sweep.engine import RunOptions
 from pinflex.sweep.modes import ModesEvaluator
 from pinflex.sweep.workspace_map import make_grid, workspace_map
-from pinflex.tuning.loops import GAIN_NAMES, GainLoop
+from pinflex.tuning.loops import GAIN_NAMES, GainLoop, measured_rows
 from pinflex.tuning.response import (
     Siso,
     Value,
@@ -101,7 +113,13 @@ _LOG = logging.getLogger(__name__)
 
 PAPER_GAIN_SETS = tuple((kpp, kpv, tiv) for kpv, tiv in ((2.0, 0.02), (4.0, 0.04), (6.0, 0.06))
                         for kpp in (6000.0, 8000.0, 10000.0))
-"""The paper's nine sets (k_pp, k_pv, T_iv)."""
+"""The paper's nine sets (k_pp, k_pv, T_iv), of its linear Delta (see :func:`paper_gain_sets`)."""
+
+PAPER_KIND = "linear_delta"
+"""The robot kind of the paper (Wang et al., Appl. Sci. 2025): its gain sets apply to it."""
+
+POSITION_UNITS = {"prismatic": "m", "revolute": "rad"}
+"""The unit of an actuator's positions (and of ``step_m``, and the noise gain's per-unit)."""
 
 DEFAULT_STARTS = ((1e5, 0.05, 1e-3), (3e4, 0.1, 3e-3))
 """Extra SLSQP starts (k_pp, k_pv, T_iv) spread over the default box (the problem has
@@ -124,7 +142,8 @@ UPPER_LOG_LIMITS = ("max_peak_ratio", "velocity_sensitivity_peak", "position_sen
 """Upper limits whose slack is ``log(limit) - log(value)``."""
 
 NOISE_QUANTUM_M = 1e-6
-"""Slider-measurement noise of the default noise-gain limit [m] (a 1 um encoder count)."""
+"""Position-measurement noise of the default noise-gain limit [m or rad, the actuators'
+unit] (a 1 um or 1 urad encoder count)."""
 
 NOISE_VOLTAGE_FRACTION = 0.01
 """Voltage that one :data:`NOISE_QUANTUM_M` may cause, as a fraction of the supply [-]."""
@@ -159,11 +178,12 @@ class TuningLimits:
             position loop's, every chain [-] (the usual cascade order; 0 lifts it).
         max_sensitivity: largest sensitivity peak ``max 1/|1 + L|`` of every loop [-]
             (2 = 6 dB, the classical robustness bound).
-        max_noise_gain: largest gain from slider-measurement noise to the armature
-            voltage at high frequency, ``k_pv k_pp`` [V/m]; None: 1 % of the supply
-            voltage per :data:`NOISE_QUANTUM_M` of noise.
-        step_m: the stated position step [m] that must not saturate the voltage: its
-            first-instant kick ``k_pv k_pp step`` is at most the supply voltage.
+        max_noise_gain: largest gain from position-measurement noise to the armature
+            voltage at high frequency, ``k_pv k_pp`` [V/m or V/rad]; None: 1 % of the
+            supply voltage per :data:`NOISE_QUANTUM_M` of noise.
+        step_m: the stated position step [m or rad, the actuators' unit] that must not
+            saturate the voltage: its first-instant kick ``k_pv k_pp step`` is at most
+            the supply voltage.
     """
 
     min_damping: float = 1e-4
@@ -268,7 +288,8 @@ class Assessment:
     Attributes:
         gains: ``{"kpp", "kpv", "tiv"}``.
         bandwidth_hz: -3 dB bandwidth of platform_z for equal references at the design pose.
-        slider_bandwidth_hz: -3 dB bandwidth of slider_1 / position_ref_1 there.
+        slider_bandwidth_hz: -3 dB bandwidth of the first actuator's position
+            (``slider_1``, ``arm_1``, ...) over position_ref_1 there.
         checks: the worst value of each limit.
     """
 
@@ -313,52 +334,101 @@ def clamped_compliance(plant: LinearModel) -> float:
     return float(-c @ np.linalg.solve(a, b))
 
 
+def z_reference_weights(robot: Robot, pose: np.ndarray) -> np.ndarray:
+    """Actuator rates per unit end-effector z rate at ``pose`` [m/m or rad/m], chain order.
+
+    The position references ``w delta`` move the end effector by ``delta`` along z (at
+    DC, to first order): ``(1, 1, 1)`` on the linear Delta's vertical rails.
+    """
+    zero = np.zeros(3)
+    return np.asarray(robot.actuator_motion(pose, np.array([0.0, 0.0, 1.0]), zero)[1],
+                      dtype=float).ravel()
+
+
+def position_unit(robot: Robot) -> str:
+    """``"m"`` or ``"rad"``: the unit of the robot's actuator positions (all alike).
+
+    Raises:
+        ConfigError: prismatic and revolute actuators mixed (one gain set cannot serve both).
+    """
+    kinds = sorted({a.kind for a in robot.robot.actuated})
+    if len(kinds) != 1:
+        raise ConfigError(
+            f"the robot mixes {' and '.join(kinds)} actuators: the tuning puts the same gains "
+            "on every chain, which needs actuators of one kind (positions in m or in rad)",
+            key="actuator",
+        )  # fmt: skip
+    return POSITION_UNITS[kinds[0]]
+
+
 class _Pose:
     """The loop models of one pose."""
 
-    def __init__(self, params: DeltaParameters, pose: np.ndarray) -> None:
+    def __init__(self, system: CoupledSystem, pose: np.ndarray) -> None:
         self.pose = np.asarray(pose, dtype=float)
-        plant = coupled_linear_model(CoupledSystem(params, "open"), self.pose)
+        plant = coupled_linear_model(system, self.pose)
         self.compliance = clamped_compliance(plant)
-        self.closed = GainLoop(plant)
+        robot, stem = system.robot, system.robot.actuator_signal
+        measured = measured_rows(plant, [a.measure for a in robot.robot.actuated], stem,
+                                 [d.speed_to_slider for d in system.drives])
+        self.closed = GainLoop(plant, stem=stem, measured=measured)
         na = self.closed.n_chains
-        self.velocity = [GainLoop(plant, "velocity_cut", i) for i in range(1, na + 1)]
-        self.position = [GainLoop(plant, "position_cut", i) for i in range(1, na + 1)]
+        self.velocity = [GainLoop(plant, "velocity_cut", i, stem, measured)
+                         for i in range(1, na + 1)]
+        self.position = [GainLoop(plant, "position_cut", i, stem, measured)
+                         for i in range(1, na + 1)]
         names = self.closed.input_names
-        self.refs = np.array([n.startswith("position_ref_") for n in names], dtype=float)
+        weights = z_reference_weights(robot, self.pose)
+        self.refs = np.array([weights[int(n.rsplit("_", 1)[1]) - 1]
+                              if n.startswith("position_ref_") else 0.0 for n in names])
         self.ref1 = np.array([n == "position_ref_1" for n in names], dtype=float)
         self.force = np.array([n == "platform_force_z" for n in names], dtype=float)
         out = self.closed.output_names
         self.z = np.array([n == "platform_z" for n in out], dtype=float)
-        self.slider1 = np.array([n == "slider_1" for n in out], dtype=float)
+        self.slider1 = np.array([n == f"{stem}_1" for n in out], dtype=float)
 
 
 class TuningProblem:
     """The tuning problem over a set of poses.
 
     Args:
-        params: the robot (its gains are the default start).
-        poses: (k, 3) platform positions [m]; the first is the design pose (objective).
-        limits: the stated limits.
+        params: the robot: a robot-file object of any kind or a
+            :class:`~pinflex.flexible.robot.Robot` (its first actuator's gains are the
+            default start).
+        poses: (k, 3) end-effector positions [m]; the first is the design pose (objective).
+        limits: the stated limits (positions in the actuators' unit, :attr:`unit`).
         bounds: the gain search box.
+
+    Raises:
+        ConfigError: bad poses, or prismatic and revolute actuators mixed.
     """
 
-    def __init__(self, params: DeltaParameters, poses: Sequence[Sequence[float]] | np.ndarray,
+    def __init__(self, params: RobotFile | Robot | None,
+                 poses: Sequence[Sequence[float]] | np.ndarray,
                  limits: TuningLimits | None = None, bounds: GainBounds | None = None) -> None:
         pts = np.atleast_2d(np.asarray(poses, dtype=float))
         if pts.ndim != 2 or pts.shape[1] != 3 or pts.shape[0] < 1 or not np.all(np.isfinite(pts)):
             raise ConfigError(f"poses: expected (k, 3) finite positions [m], got shape "
                               f"{pts.shape}", key="pose")
-        self.params = params
+        self.system = CoupledSystem(params, "open")
+        self.params = self.system.params
+        self.unit = position_unit(self.system.robot)
+        self.supply_voltage = min(d.voltage_limit for d in self.system.drives)
         self.limits = limits or TuningLimits()
         self.bounds = bounds or GainBounds()
-        self.poses = [_Pose(params, p) for p in pts]
+        self.poses = [_Pose(self.system, p) for p in pts]
         self._cache: tuple[bytes, tuple] | None = None
+
+    @property
+    def start_gains(self) -> tuple[float, float, float]:
+        """The first actuator's (k_pp, k_pv, T_iv): the default start."""
+        act = self.system.robot.robot.actuated[0]
+        kpp, kpv, tiv = (float(act.parameter(n)) for n in GAIN_NAMES)
+        return kpp, kpv, tiv
 
     def design_only(self) -> TuningProblem:
         """The same problem at the design pose alone (sharing its models)."""
-        sub = object.__new__(TuningProblem)
-        sub.params, sub.limits, sub.bounds = self.params, self.limits, self.bounds
+        sub = copy.copy(self)
         sub.poses, sub._cache = self.poses[:1], None
         return sub
 
@@ -436,7 +506,7 @@ class TuningProblem:
         return s, entry.grad / scale
 
     def _limit(self, name: str) -> float:
-        return self.limits.limit(name, self.params.drive.supply_voltage)
+        return self.limits.limit(name, self.supply_voltage)
 
     # ------------------------------------------------------------ scipy
     def objective(self, log_gains: np.ndarray) -> float:
@@ -486,7 +556,8 @@ class TuningResult:
     Attributes:
         tuned: the optimum, assessed at the limits.
         start: the start gains, assessed.
-        paper: the paper's nine sets, assessed at the same limits.
+        paper: the paper's nine sets, assessed at the same limits (empty on a robot that
+            is not the paper's kind: :func:`paper_gain_sets`).
         limiting: the active limits and gain bounds at the optimum, most active first
             (e.g. ``"position_gain_margin_db, velocity_gain_margin_db"``).
         active_bounds: gain bounds active at the optimum, e.g. ``["kpp upper"]``.
@@ -507,8 +578,13 @@ class TuningResult:
     message: str = field(default="")
 
     @property
-    def paper_best(self) -> Assessment:
-        """The paper's set of widest bandwidth that meets every limit (else of all sets)."""
+    def paper_best(self) -> Assessment | None:
+        """The paper's set of widest bandwidth that meets every limit (else of all sets).
+
+        None when no paper set was assessed (a robot that is not the paper's kind).
+        """
+        if not self.paper:
+            return None
         ok = [a for a in self.paper if a.feasible]
         return max(ok or list(self.paper), key=lambda a: a.bandwidth_hz)
 
@@ -530,8 +606,24 @@ def _rank(res: scipy.optimize.OptimizeResult) -> tuple[int, float]:
     return (0, float(res.fun)) if feasible else (1, -res.worst)
 
 
+def is_paper_robot(params: object) -> bool:
+    """Whether a robot file is of the paper's kind (:data:`PAPER_KIND`).
+
+    The paper's gain sets (in the linear Delta's units, (rad/s)/m), frequency pairs,
+    calibration targets and trends are those of its linear Delta: the tuning and the
+    report compare with them on that kind only.
+    """
+    return getattr(params, "kind", None) == PAPER_KIND
+
+
+def paper_gain_sets(params: object) -> tuple[tuple[float, float, float], ...]:
+    """The paper's gain sets to compare with: :data:`PAPER_GAIN_SETS` on its kind, else none."""
+    return PAPER_GAIN_SETS if is_paper_robot(params) else ()
+
+
 def tune(problem: TuningProblem, starts: Sequence[Sequence[float]] | None = None,
-         maxiter: int = 200, progress: Callable[[str], None] | None = None) -> TuningResult:
+         maxiter: int = 200, progress: Callable[[str], None] | None = None,
+         compare: Sequence[Sequence[float]] | None = None) -> TuningResult:
     """Maximise the bandwidth subject to the limits (SLSQP, exact gradients, log gains).
 
     The problem is not convex (several local optima), so SLSQP runs from every start at
@@ -545,15 +637,16 @@ def tune(problem: TuningProblem, starts: Sequence[Sequence[float]] | None = None
         maxiter: SLSQP iteration limit per run.
         progress: called with one line after every SLSQP run (a long tuning shows
             where it is).
+        compare: (k_pp, k_pv, T_iv) sets assessed for comparison (default: the paper's
+            on its kind, :func:`paper_gain_sets`).
 
     Raises:
         ConfigError: the limits cannot all be met within the bounds (key: the option of
             the most violated limit).
     """
     t0 = time.perf_counter()
-    c = problem.params.control
     if starts is None:
-        starts = ((c.kpp, c.kpv, c.tiv), *DEFAULT_STARTS)
+        starts = (problem.start_gains, *DEFAULT_STARTS)
     lb = problem.bounds.log_bounds()
     lower, upper = [b[0] for b in lb], [b[1] for b in lb]
     x_starts: list[np.ndarray] = []
@@ -600,25 +693,28 @@ def tune(problem: TuningProblem, starts: Sequence[Sequence[float]] | None = None
               if ch.slack <= ACTIVE_TOLERANCE]
     limiting = ", ".join(active + [f"bound {b}" for b in active_bounds]) or "none"
     start_a = problem.assess(np.exp(x_starts[0]))
-    paper = tuple(problem.assess(st) for st in PAPER_GAIN_SETS)
+    sets = paper_gain_sets(problem.params) if compare is None else compare
+    paper = tuple(problem.assess(st) for st in sets)
     return TuningResult(tuned, start_a, paper, limiting, active_bounds,
                         np.array([p.pose for p in problem.poses]), nit, seconds,
                         str(best.message))
 
 
-def worst_poses(params: DeltaParameters, count: int, grid_shape: tuple[int, int, int] = (5, 5, 1),
-                options: RunOptions | None = None) -> np.ndarray:
+def worst_poses(params: RobotFile, count: int, grid_shape: tuple[int, int, int] = (5, 5, 1),
+                options: RunOptions | None = None, bounds: np.ndarray | None = None
+                ) -> np.ndarray:
     """The ``count`` poses [m] of a coupled workspace map with the lowest first frequency.
 
     The map (:func:`pinflex.sweep.workspace_map.workspace_map`, ``coupled=True``, position
-    loop, the robot's own gains) covers the default workspace box with ``grid_shape``
-    points, run with ``options`` (executor, workers, progress).
+    loop, the robot's own gains) covers ``bounds`` ((3, 2) [m]; default the kind's
+    workspace box, which a ``[robot] urdf`` robot lacks) with ``grid_shape`` points, run
+    with ``options`` (executor, workers, progress).
     """
     whole_number("worst", count, minimum=0)
     if count == 0:
         return np.zeros((0, 3))
-    result = workspace_map(params, make_grid(params, grid_shape), ModesEvaluator(1, coupled=True),
-                           options)
+    result = workspace_map(params, make_grid(params, grid_shape, bounds),
+                           ModesEvaluator(1, coupled=True), options)
     table = result.result.table
     f1 = table["f1"].to_numpy(zero_copy_only=False)
     pos = np.column_stack([table[a].to_numpy(zero_copy_only=False) for a in "xyz"])
@@ -627,12 +723,15 @@ def worst_poses(params: DeltaParameters, count: int, grid_shape: tuple[int, int,
     return pos[order[:count]]
 
 
-def tuned_parameters(params: DeltaParameters, gains: dict[str, float]) -> DeltaParameters:
-    """The robot with the tuned gains."""
+def tuned_parameters(params: RobotFile, gains: dict[str, float]) -> RobotFile:
+    """The robot file with the tuned gains in its own ``[control]`` table.
+
+    (A ``[robot] urdf`` file's ``[control]`` overrides every actuator's gains.)
+    """
     return params.with_values(**{f"control.{n}": float(gains[n]) for n in GAIN_NAMES})
 
 
-def write_tuned_robot(params: DeltaParameters, gains: dict[str, float], path: str | Path) -> Path:
+def write_tuned_robot(params: RobotFile, gains: dict[str, float], path: str | Path) -> Path:
     """Write the robot file with the tuned gains (atomic)."""
     path = Path(path)
     if not path.parent.is_dir():
@@ -650,8 +749,12 @@ __all__ = [
     "TuningProblem",
     "TuningResult",
     "clamped_compliance",
+    "is_paper_robot",
+    "paper_gain_sets",
+    "position_unit",
     "tune",
     "tuned_parameters",
     "worst_poses",
     "write_tuned_robot",
+    "z_reference_weights",
 ]
