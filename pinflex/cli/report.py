@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import argparse
 
-from pinflex.cli.common import add_config, check_outputs, emit, linear_delta
+from pinflex.cli.common import add_config, check_outputs, emit, parameters
 from pinflex.cli.progress import add_progress_option, progress_bar
 
 
@@ -21,13 +21,19 @@ def register(subparsers: argparse._SubParsersAction) -> None:
             "against the paper's 20-sim and ADAMS values, a calibration to each of the two "
             "pairs, and the paper's trends checked one by one. Writes PNG figures, "
             "summary.json, summary.md and the calibrated robot files into DIR; one progress "
-            "line per stage on standard error."
+            "line per stage on standard error. Any robot kind: on a robot that is not the "
+            "paper's linear Delta, the same analysis at its home pose with the paper's pattern "
+            "of gain sets around its own gains and the platform x, y and z resonances in the "
+            "frequency table, without the paper's columns, calibrations or trend verdicts "
+            "(summary.json's not_applicable says why; Figures 14 and 17 need a lumped load, "
+            "which a [robot] urdf robot lacks)."
         ),
     )
     add_config(p)
     p.add_argument("--out", required=True, metavar="DIR", help="output directory (created)")
-    p.add_argument("--resolution", choices=("full", "reduced"), default="full",
-                   help="frequency and time grids (reduced: coarser, for quick checks)")
+    p.add_argument("--resolution", choices=("full", "reduced", "quick"), default="full",
+                   help="frequency and time grids (reduced: coarser, for quick checks; quick: "
+                        "coarser still, up to 700 Hz, and no tuning stage, for tests)")
     p.add_argument("--json", action="store_true",
                    help="print the summary as one JSON object on standard output")
     add_progress_option(p)
@@ -37,7 +43,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 def run(args: argparse.Namespace) -> int:
     """Run ``pinflex report``."""
     check_outputs(args, {"--out": args.out}, directories=("--out",))
-    params = linear_delta(args, "report")
+    params = parameters(args)
     from pinflex.report.runner import STAGES, run_report
 
     bar = progress_bar(args, "stages", prefix="pinflex report")
@@ -50,7 +56,8 @@ def run(args: argparse.Namespace) -> int:
                          config_name=args.config or "reference robot")
     if bar is not None:
         bar.update(len(STAGES), len(STAGES), "done")
-    verdicts = ", ".join(f"{t['figure']}: {t['verdict']}" for t in summary["trends"])
+    verdicts = (", ".join(f"{t['figure']}: {t['verdict']}" for t in summary["trends"])
+                or "not judged (they are the paper's claims about its robot)")
     text = (f"wrote {len(summary['figures'])} figures, summary.json and summary.md to "
             f"{args.out} in {summary['wall_time_s']:.1f} s\ntrends: {verdicts}")
     emit(args, summary, text)

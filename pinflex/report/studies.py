@@ -9,13 +9,17 @@ them, and :mod:`pinflex.report.figures` draws what they return.
   :mod:`pinflex.servo.loops`), with bandwidth and margins (Figures 14, 17).
 - :func:`coupled_step_responses`: step responses of the loop *with* the coupled
   mechanism (:func:`pinflex.coupled.linearization.frf_linear_model`): the references of all
-  three chains step together by one unit, so the platform moves along z;
-  motor 1's speed (velocity loop) or slider 1's height (position loop) is shown
-  as a fraction of the step (Figures 15, 18).
+  chains step together, in the proportions that move the end effector along z (equal
+  on the linear Delta, :func:`step_weights`), one unit on the reference chain;
+  that chain's motor speed (velocity loop) or actuator position (position loop) is
+  shown as a fraction of the step (Figures 15, 18).
 - :func:`step_spectrum`: Welch PSD of a step response (Figures 16, 19).
 - :func:`swept_sine` and :func:`platform_frf`: the platform driven in z by a
-  swept sine of 1 N amplitude, and its exact z FRF with the resonances read
-  off it (Figures 20, 21).
+  swept sine of 1 N amplitude, and its exact z FRF (or x, y) with the resonances
+  read off it (Figures 20, 21).
+
+Every function takes a robot-file object of any kind (its gain sets change its
+``[control]`` table) and the pose [m] to analyse at.
 - :func:`platform_spectra`: the PSD of the platform's z displacement under a
   unit white-noise force on the platform in z, ``S_zz = |H_zz|^2 x 1 N^2/Hz``,
   for gain sets of the full cascade (Figures 23, 24).
@@ -34,14 +38,26 @@ import scipy.signal
 from pinflex._checks import one_of
 from pinflex.coupled.linearization import frf_linear_model
 from pinflex.exceptions import ConfigError
+from pinflex.flexible.robot import robot_of
 from pinflex.linear.analysis import Margins, bandwidth_hz, margins, psd, step_response
 from pinflex.linear.model import LinearModel
-from pinflex.params import DeltaParameters
 from pinflex.report.paper import POSITION_GAINS, VELOCITY_SETS
+from pinflex.robot_file import RobotFile
+from pinflex.servo.drives import ServoDrive
 from pinflex.servo.loops import loop_transfer_model, lumped_linear_model
+from pinflex.tuning.optimize import z_reference_weights
 
 LOOP_SIGNALS = {"velocity": ("speed_ref", "motor_speed"), "position": ("position_ref", "slider")}
-"""Command and measured output of each loop (suffixed with the chain number)."""
+"""Command and measured output of each loop (suffixed with the chain number); the position
+loop's output is the robot's actuator signal (``slider`` on the linear Delta, ``arm`` on
+the rotary one)."""
+
+AXES = ("x", "y", "z")
+"""The end-effector axes of the platform FRFs."""
+
+WEIGHT_TIE = 1e-9
+"""Relative tolerance within which step weights count as the largest (the first such chain
+is the reference chain)."""
 
 FIT_HALF_WIDTH = 0.008
 """Half-width of the window of the local resonance fit, relative to the peak frequency."""
@@ -60,7 +76,7 @@ class GainSet:
     label: str
     values: dict[str, float]
 
-    def apply(self, params: DeltaParameters) -> DeltaParameters:
+    def apply(self, params: RobotFile) -> RobotFile:
         """``params`` with these gains."""
         return params.with_values(**self.values)
 
@@ -74,6 +90,46 @@ def velocity_gain_sets(sets: Sequence[tuple[float, float]] = VELOCITY_SETS) -> l
 def position_gain_sets(gains: Sequence[float] = POSITION_GAINS) -> list[GainSet]:
     """The position-loop gains k_pp as gain sets."""
     return [GainSet(f"k_pp = {kpp:g}", {"control.kpp": float(kpp)}) for kpp in gains]
+
+
+def robot_gains(params: RobotFile) -> tuple[float, float, float]:
+    """The first actuator's (k_pp, k_pv, T_iv) of a robot file of any kind."""
+    act = robot_of(params).robot.actuated[0]
+    kpp, kpv, tiv = (float(act.parameter(k)) for k in ("kpp", "kpv", "tiv"))
+    return kpp, kpv, tiv
+
+
+def scaled_gain_sets(params: RobotFile) -> tuple[list[GainSet], list[GainSet]]:
+    """The paper's pattern of gain sets around a robot's own gains (velocity, position).
+
+    The paper's velocity sets scale (k_pv, T_iv) by 1, 2, 3 and its position gains are
+    0.6, 0.8 and 1 times the largest: the same ratios applied to the robot's own gains
+    (:func:`robot_gains`), for a robot whose gains are not the paper's units.
+    """
+    kpp, kpv, tiv = robot_gains(params)
+    kpv0, tiv0 = VELOCITY_SETS[0]
+    top = max(POSITION_GAINS)
+    return (velocity_gain_sets([(kpv * a / kpv0, tiv * b / tiv0) for a, b in VELOCITY_SETS]),
+            position_gain_sets([kpp * k / top for k in POSITION_GAINS]))
+
+
+def step_weights(params: RobotFile, loop: str, pose: Sequence[float]) -> tuple[np.ndarray, int]:
+    """The references' proportions of a step along z, and the reference chain (1-based).
+
+    The actuator rates per unit end-effector z rate
+    (:func:`~pinflex.tuning.optimize.z_reference_weights`), as motor speeds for the
+    velocity loop (divided by each drive's ``n l``), scaled to 1 on the reference chain:
+    the first chain of the largest weight. ``(1, 1, 1)`` and chain 1 on the linear Delta.
+    """
+    _check_loop(loop)
+    robot = robot_of(params)
+    w = z_reference_weights(robot, np.asarray(pose, float))
+    if loop == "velocity":
+        w = w / np.array([ServoDrive.from_actuator(a.drive).speed_to_slider
+                          for a in robot.robot.actuated])
+    big = np.abs(w) >= (1.0 - WEIGHT_TIE) * np.max(np.abs(w))
+    k = int(np.argmax(big))
+    return w / w[k], k + 1
 
 
 def _check_loop(loop: str) -> None:
@@ -104,7 +160,7 @@ class LoopResponse:
     margins: Margins
 
 
-def servo_frequency_responses(params: DeltaParameters, loop: str, gain_sets: Sequence[GainSet],
+def servo_frequency_responses(params: RobotFile, loop: str, gain_sets: Sequence[GainSet],
                               freqs_hz: np.ndarray) -> list[LoopResponse]:
     """Closed-loop FRFs of ``loop`` without the mechanism for each gain set (Figures 14, 17)."""
     _check_loop(loop)
@@ -174,19 +230,29 @@ def step_metrics(t: np.ndarray, y: np.ndarray, final: float) -> tuple[float, flo
 
 
 def coupled_step_responses(
-    params: DeltaParameters, loop: str, gain_sets: Sequence[GainSet], duration_s: float,
+    params: RobotFile, loop: str, gain_sets: Sequence[GainSet], duration_s: float,
     sample_rate_hz: float, pose: Sequence[float] = (0.0, 0.0, 0.0),
 ) -> list[StepResult]:
-    """Unit step responses with the coupled mechanism for each gain set (Figures 15, 18)."""
+    """Unit step responses with the coupled mechanism for each gain set (Figures 15, 18).
+
+    Every chain's reference steps by its :func:`step_weights` share (one unit on the
+    reference chain ``c``); the output is chain ``c``'s motor speed or actuator position.
+    """
     _check_loop(loop)
     cmd, out = LOOP_SIGNALS[loop]
-    output = f"{out}_1"
+    if loop == "position":
+        out = robot_of(params).actuator_signal
+    weights, chain = step_weights(params, loop, pose)
+    output = f"{out}_{chain}"
     t = np.arange(int(round(duration_s * sample_rate_hz)) + 1) / sample_rate_hz
     result = []
     for gs in gain_sets:
         model = frf_linear_model(gs.apply(params), np.asarray(pose, float), loop)
-        y1, y2, y3 = (step_response(model, t, f"{cmd}_{i}", output) for i in (1, 2, 3))
-        y = y1 + y2 + y3
+        ys = [w * step_response(model, t, f"{cmd}_{i}", output)
+              for i, w in enumerate(weights, start=1)]
+        y = ys[0]
+        for yi in ys[1:]:
+            y = y + yi
         final = 1.0  # zero steady-state error: the PI integrator, the position integrator
         rise, settle, over = step_metrics(t, y, final)
         result.append(StepResult(gs, loop, output, t, y, final, rise, settle, over))
@@ -254,7 +320,7 @@ class Sweep:
     amplitude: float
 
 
-def swept_sine(params: DeltaParameters, f0_hz: float, f1_hz: float, duration_s: float,
+def swept_sine(params: RobotFile, f0_hz: float, f1_hz: float, duration_s: float,
                sample_rate_hz: float, amplitude: float = 1.0, loop: str = "position",
                pose: Sequence[float] = (0.0, 0.0, 0.0)) -> Sweep:
     """Drive the linear coupled model with a linear chirp force on the platform in z.
@@ -318,9 +384,11 @@ def _two_pole_fit(f: np.ndarray, h: np.ndarray, f_peak: float) -> tuple[float, f
 
 
 def read_resonances(freqs_hz: np.ndarray, response: np.ndarray, count: int = 2,
-                    exact: Callable[[np.ndarray], np.ndarray] | None = None
-                    ) -> tuple[Resonance, ...]:
+                    exact: Callable[[np.ndarray], np.ndarray] | None = None,
+                    minimum: int | None = None) -> tuple[Resonance, ...]:
     """The ``count`` most prominent peaks of |H| (in dB), ascending in frequency.
+
+    With ``minimum``, fewer peaks (at least ``minimum``) are accepted and all are read.
 
     Each peak's natural frequency and damping come from a two-pole fit over
     +- FIT_HALF_WIDTH of its frequency (see :func:`_two_pole_fit`); with ``exact``
@@ -331,9 +399,10 @@ def read_resonances(freqs_hz: np.ndarray, response: np.ndarray, count: int = 2,
     h = np.asarray(response, complex)
     db = 20.0 * np.log10(np.maximum(np.abs(h), 1e-300))
     peaks, props = scipy.signal.find_peaks(db, prominence=PROMINENCE_DB)
-    if peaks.size < count:
+    needed = count if minimum is None else minimum
+    if peaks.size < needed:
         raise ConfigError(f"the FRF shows {peaks.size} resonances (prominence >= "
-                          f"{PROMINENCE_DB} dB), fewer than {count}", key="count")
+                          f"{PROMINENCE_DB} dB), fewer than {needed}", key="count")
     order = np.argsort(-props["prominences"])[:count]
     out = []
     for k, prom in sorted(zip(peaks[order], props["prominences"][order], strict=True)):
@@ -368,7 +437,7 @@ def frequency_response(model: LinearModel, freqs_hz: np.ndarray) -> np.ndarray:
 
 @dataclass(frozen=True)
 class PlatformFRF:
-    """The platform's z FRF (platform force z -> platform z) of the coupled model.
+    """The platform's z FRF (platform force z -> platform z) of the coupled model (or x, y).
 
     Attributes:
         gains: the gain set (None: the robot's own gains).
@@ -383,6 +452,7 @@ class PlatformFRF:
     freqs_hz: np.ndarray
     response: np.ndarray
     resonances: tuple[Resonance, ...]
+    axis: str = "z"
 
     @property
     def density(self) -> np.ndarray:
@@ -390,26 +460,30 @@ class PlatformFRF:
         return np.abs(self.response) ** 2
 
 
-def platform_model(params: DeltaParameters, loop: str = "position",
-                   pose: Sequence[float] = (0.0, 0.0, 0.0)) -> LinearModel:
-    """The coupled linear model from the platform force in z to the platform's z [m/N]."""
+def platform_model(params: RobotFile, loop: str = "position",
+                   pose: Sequence[float] = (0.0, 0.0, 0.0), axis: str = "z") -> LinearModel:
+    """The coupled linear model from the platform force along ``axis`` to its motion [m/N]."""
+    one_of("axis", axis, AXES)
     return frf_linear_model(params, np.asarray(pose, float), loop).select(
-        "platform_force_z", "platform_z")
+        f"platform_force_{axis}", f"platform_{axis}")
 
 
-def platform_frf(params: DeltaParameters, freqs_hz: np.ndarray, loop: str = "position",
+def platform_frf(params: RobotFile, freqs_hz: np.ndarray, loop: str = "position",
                  pose: Sequence[float] = (0.0, 0.0, 0.0), gains: GainSet | None = None,
-                 count: int = 2) -> PlatformFRF:
-    """The platform z FRF with its ``count`` resonances (Figure 21)."""
+                 count: int = 2, axis: str = "z", minimum: int | None = None) -> PlatformFRF:
+    """The platform FRF along ``axis`` with its ``count`` resonances (Figure 21: z).
+
+    ``minimum``: accept fewer resonances, at least this many (see :func:`read_resonances`).
+    """
     p = gains.apply(params) if gains is not None else params
-    model = platform_model(p, loop, pose)
+    model = platform_model(p, loop, pose, axis)
     f = np.asarray(freqs_hz, float)
     h = frequency_response(model, f)
-    res = read_resonances(f, h, count, lambda x: model.frequency_response(x)[:, 0, 0])
-    return PlatformFRF(gains, loop, f, h, res)
+    res = read_resonances(f, h, count, lambda x: model.frequency_response(x)[:, 0, 0], minimum)
+    return PlatformFRF(gains, loop, f, h, res, axis)
 
 
-def platform_spectra(params: DeltaParameters, gain_sets: Sequence[GainSet],
+def platform_spectra(params: RobotFile, gain_sets: Sequence[GainSet],
                      freqs_hz: np.ndarray, pose: Sequence[float] = (0.0, 0.0, 0.0)
                      ) -> list[PlatformFRF]:
     """The platform z FRF (and so its PSD) of the full cascade for each gain set (Figs. 23, 24)."""
@@ -417,6 +491,7 @@ def platform_spectra(params: DeltaParameters, gain_sets: Sequence[GainSet],
 
 
 __all__ = [
+    "AXES",
     "LOOP_SIGNALS",
     "GainSet",
     "LoopResponse",
@@ -432,9 +507,12 @@ __all__ = [
     "platform_spectra",
     "position_gain_sets",
     "read_resonances",
+    "robot_gains",
+    "scaled_gain_sets",
     "servo_frequency_responses",
     "step_metrics",
     "step_spectrum",
+    "step_weights",
     "swept_sine",
     "velocity_gain_sets",
 ]

@@ -25,8 +25,26 @@ def _table(header: list[str], rows: list[list[Any]]) -> list[str]:
     return lines + [""]
 
 
+def _axis_table(s: dict[str, Any]) -> list[str]:
+    """The frequency table of a robot that is not the paper's: platform x, y, z resonances."""
+    out = ["## Frequency table (platform x, y and z resonances)", "",
+           "Read off the coupled platform FRFs (force along the axis -> motion along it, "
+           "position loop closed) with a local two-pole fit, beside the nearest eigenvalues "
+           "of the coupled closed loop and of the mechanical subsystem.", ""]
+    rows = [[name, r["order"], r["model_hz"], r["damping_ratio"], r["coupled_eigen_hz"],
+             r["mechanical_eigen_hz"]]
+            for name, table in s["frequency_table"].items() for r in table]
+    out += _table(["axis", "order", "FRF [Hz]", "damping ratio", "coupled eigen [Hz]",
+                   "mechanical eigen [Hz]"], rows)
+    out += ["## Left out on this robot", ""]
+    out += [f"- {k.replace('_', ' ')}: {v}." for k, v in s["not_applicable"].items()] + [""]
+    return out
+
+
 def markdown(s: dict[str, Any]) -> str:
     """The summary as Markdown."""
+    if not s.get("paper_robot", True):
+        return _generic_markdown(s)
     out = [f"# pinflex report: {s['robot']}", "",
            "The analysis of section 4 of Wang et al., Appl. Sci. 2025, 15, 5471, repeated on "
            f"this model (resolution '{s['resolution']}', {s['wall_time_s']:.1f} s). Figures are "
@@ -62,13 +80,42 @@ def markdown(s: dict[str, Any]) -> str:
     out += _table(["pair", "identified", "model [Hz]", "max rel. residual", "rank",
                    "condition", "FRF vs target [%]", "robot file"], rows)
     out += ["## Trends the paper claims", ""]
+    out += _trends(s)
+    out += _common(s)
+    return "\n".join(out)
+
+
+def _generic_markdown(s: dict[str, Any]) -> str:
+    """The summary of a robot that is not the paper's (no paper columns, calibrations, trends)."""
+    out = [f"# pinflex report: {s['robot']}", "",
+           "The analysis of section 4 of Wang et al., Appl. Sci. 2025, 15, 5471, on a robot "
+           f"that is not the paper's, at its home pose {_value(list(s['pose']))} m (resolution "
+           f"'{s['resolution']}', {s['wall_time_s']:.1f} s). Figures are in this directory; "
+           "every number is in summary.json.", ""]
+    out += _axis_table(s)
+    pf = s["platform_frf"]
+    out += [f"Eigenvalue analysis near the z resonances: mechanical subsystem "
+            f"{', '.join(_f(v, 6) for v in pf['eigen_mechanical_hz'])} Hz, coupled closed loop "
+            f"{', '.join(_f(v, 6) for v in pf['eigen_coupled_hz'])} Hz; FRF resolution "
+            f"{pf['resolution_hz']} Hz.", ""]
+    out += _common(s)
+    return "\n".join(out)
+
+
+def _trends(s: dict[str, Any]) -> list[str]:
+    out: list[str] = []
     for t in s["trends"]:
         out += [f"### {t['figure']}: {t['verdict']}", "", f"*Paper:* {t['claim']}.", "",
                 f"*This model:* {t['reason']}", "",
                 "*Evidence:* " + "; ".join(f"{k} = {_value(v)}" for k, v in t["evidence"].items()
                                           if not isinstance(v, dict)),
                 "", "Figures: " + ", ".join(f"`{f}`" for f in t["figures"]), ""]
-    out += ["## Servo loops and steps", ""]
+    return out
+
+
+def _common(s: dict[str, Any]) -> list[str]:
+    """Servo loops, steps, platform PSDs, tuning and the figures: every robot."""
+    out = ["## Servo loops and steps", ""]
     rows = [[loop, r["set"], r["bandwidth_hz"], r["phase_margin_deg"], r["gain_crossover_hz"],
              r["peak_db"]] for loop, rs in s["servo_frequency_responses"].items() for r in rs]
     out += _table(["loop", "set", "bandwidth [Hz]", "phase margin [deg]", "crossover [Hz]",
@@ -89,16 +136,23 @@ def markdown(s: dict[str, Any]) -> str:
                 f"Objective: {tu['objective']}; limits "
                 + ", ".join(f"{k} = {_value(v)}" for k, v in tu["limits"].items())
                 + f"; checked at {len(tu['poses'])} pose(s). Limiting: {tu['limiting']}.", ""]
+        other = (("paper's best", tu["paper_best"]) if tu["paper_best"] is not None
+                 else ("robot file's", tu["start"]))
         rows = [[name, a["gains"]["kpp"], a["gains"]["kpv"], a["gains"]["tiv"],
                  a["bandwidth_hz"], "yes" if a["feasible"] else "no"]
-                for name, a in (("tuned", tu["tuned"]), ("paper's best", tu["paper_best"]))]
+                for name, a in (("tuned", tu["tuned"]), other)]
         out += _table(["gains", "k_pp", "k_pv", "T_iv [s]", "bandwidth [Hz]", "meets limits"],
                       rows)
-        out += [f"The tuned gains give {tu['bandwidth_ratio']:.3g}x the paper's best set's "
-                f"bandwidth (robot file `{tu['robot_file']}`). The linear model knows no "
-                "voltage limit: large steps saturate the drive.", ""]
+        if tu["paper_best"] is not None:
+            out += [f"The tuned gains give {tu['bandwidth_ratio']:.3g}x the paper's best set's "
+                    f"bandwidth (robot file `{tu['robot_file']}`). The linear model knows no "
+                    "voltage limit: large steps saturate the drive.", ""]
+        else:
+            out += [f"Robot file with the tuned gains: `{tu['robot_file']}` (positions in "
+                    f"{tu['position_unit']}). The linear model knows no voltage limit: large "
+                    "steps saturate the drive.", ""]
     out += ["## Figures", ""] + [f"![{f}]({f})" for f in s["figures"]] + [""]
-    return "\n".join(out)
+    return out
 
 
 __all__ = ["markdown"]
