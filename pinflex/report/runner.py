@@ -91,8 +91,10 @@ Progress = Callable[[int, int, str, float], None]
 
 @dataclass(frozen=True)
 class Resolution:
-    """Grids and records of the report (``full`` for the report, ``reduced`` and ``quick``
-    for tests; ``quick`` also leaves the tuning out, ``tuning = False``)."""
+    """Grids and records of the report (``full`` for the report, ``reduced``, ``quick`` for tests).
+
+    ``quick`` also leaves the tuning out (``tuning = False``).
+    """
 
     servo_freqs_hz: np.ndarray
     platform_df_hz: float
@@ -270,6 +272,7 @@ def run_report(params: RobotFile, out_dir: str | Path, resolution: str = "full",
             progress(k, len(STAGES), name, now - start)
 
     paper_robot = is_paper_robot(params)
+    delta = cast(Any, params)  # the paper's kind, where the paper's stages use it
     rob = robot_of(params)
     pose = np.asarray(rob.home_pose, dtype=float)
     if paper_robot:
@@ -326,7 +329,7 @@ def run_report(params: RobotFile, out_dir: str | Path, resolution: str = "full",
     cmodes = coupled_modes(CoupledSystem(rob, "position"), pose)
     if paper_robot:
         frf = studies.platform_frf(params, res.platform_freqs_hz)
-        eigen = platform_z_modes(params).frequencies_hz
+        eigen = platform_z_modes(delta).frequencies_hz
         paper = {"20-sim": [p.value for p in FREQ_20SIM],
                  "ADAMS": [p.value for p in FREQ_ADAMS]}
         axis_frfs = {"z": frf}
@@ -335,7 +338,7 @@ def run_report(params: RobotFile, out_dir: str | Path, resolution: str = "full",
                                              minimum=1) for a in studies.AXES}
         frf = axis_frfs["z"]
         mechanical = np.asarray(rob.modes(pose).frequencies_hz, dtype=float)
-        eigen = [_nearest(mechanical, r.frequency_hz) for r in frf.resonances]
+        eigen = np.array([_nearest(mechanical, r.frequency_hz) for r in frf.resonances])
         paper = {}
     coupled_eigen = [_nearest(cmodes.frequencies_hz, r.frequency_hz) for r in frf.resonances]
     fig("fig21_platform_z_frf.png", figures.platform_frf, frf, eigen, paper,
@@ -358,7 +361,7 @@ def run_report(params: RobotFile, out_dir: str | Path, resolution: str = "full",
         if not paper_robot:
             continue
         targets = [p.value for p in pair]
-        cal = calibrate(params, targets, CALIBRATION_FREE)
+        cal = calibrate(delta, targets, CALIBRATION_FREE)
         robot_file = f"calibrated_{name.lower().replace('-', '')}.toml"
         atomic_write_text(out / robot_file, cal.params.to_toml())
         cfrf = studies.platform_frf(cal.params, res.platform_freqs_hz)
@@ -389,7 +392,7 @@ def run_report(params: RobotFile, out_dir: str | Path, resolution: str = "full",
             trends.velocity_fastest_lowest(vstep, vpsd),
             trends.position_bandwidth(pfrf, pstep),
             trends.position_fastest_lowest(pstep, ppsd),
-            trends.platform_resonances(frf, eigen, cast(Any, params),  # the paper's kind
+            trends.platform_resonances(frf, eigen, delta,
                                        {k: v["frf_hz"] for k, v in calibrations.items()}),
             trends.velocity_gains_lower_resonances(vspec),
             trends.position_gain_raises_first(pspec),

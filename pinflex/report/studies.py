@@ -30,10 +30,12 @@ from __future__ import annotations
 import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
+from typing import Any, cast
 
 import numpy as np
 import scipy.optimize
 import scipy.signal
+from numpy.typing import ArrayLike
 
 from pinflex._checks import one_of
 from pinflex.coupled.linearization import frf_linear_model
@@ -113,7 +115,7 @@ def scaled_gain_sets(params: RobotFile) -> tuple[list[GainSet], list[GainSet]]:
             position_gain_sets([kpp * k / top for k in POSITION_GAINS]))
 
 
-def step_weights(params: RobotFile, loop: str, pose: Sequence[float]) -> tuple[np.ndarray, int]:
+def step_weights(params: RobotFile, loop: str, pose: ArrayLike) -> tuple[np.ndarray, int]:
     """The references' proportions of a step along z, and the reference chain (1-based).
 
     The actuator rates per unit end-effector z rate
@@ -164,10 +166,15 @@ def servo_frequency_responses(params: RobotFile, loop: str, gain_sets: Sequence[
                               freqs_hz: np.ndarray) -> list[LoopResponse]:
     """Closed-loop FRFs of ``loop`` without the mechanism for each gain set (Figures 14, 17)."""
     _check_loop(loop)
+    if robot_of(params).lumped_load_inertia is None:
+        raise ConfigError(
+            f"the servo loops without the mechanism need a lumped load at the motor; a "
+            f"{params.kind} robot has none", key="robot",
+        )  # fmt: skip
     cmd, out = (f"{s}_1" for s in LOOP_SIGNALS[loop])
     result = []
     for gs in gain_sets:
-        p = gs.apply(params)
+        p = cast(Any, gs.apply(params))  # a Delta kind: it has a lumped load
         model = lumped_linear_model(p, loop)
         h = model.frequency_response(freqs_hz, cmd, out)
         result.append(LoopResponse(
@@ -231,7 +238,7 @@ def step_metrics(t: np.ndarray, y: np.ndarray, final: float) -> tuple[float, flo
 
 def coupled_step_responses(
     params: RobotFile, loop: str, gain_sets: Sequence[GainSet], duration_s: float,
-    sample_rate_hz: float, pose: Sequence[float] = (0.0, 0.0, 0.0),
+    sample_rate_hz: float, pose: ArrayLike = (0.0, 0.0, 0.0),
 ) -> list[StepResult]:
     """Unit step responses with the coupled mechanism for each gain set (Figures 15, 18).
 
@@ -322,7 +329,7 @@ class Sweep:
 
 def swept_sine(params: RobotFile, f0_hz: float, f1_hz: float, duration_s: float,
                sample_rate_hz: float, amplitude: float = 1.0, loop: str = "position",
-               pose: Sequence[float] = (0.0, 0.0, 0.0)) -> Sweep:
+               pose: ArrayLike = (0.0, 0.0, 0.0)) -> Sweep:
     """Drive the linear coupled model with a linear chirp force on the platform in z.
 
     The response is exact for the force held over each sample (zero-order hold).
@@ -461,7 +468,7 @@ class PlatformFRF:
 
 
 def platform_model(params: RobotFile, loop: str = "position",
-                   pose: Sequence[float] = (0.0, 0.0, 0.0), axis: str = "z") -> LinearModel:
+                   pose: ArrayLike = (0.0, 0.0, 0.0), axis: str = "z") -> LinearModel:
     """The coupled linear model from the platform force along ``axis`` to its motion [m/N]."""
     one_of("axis", axis, AXES)
     return frf_linear_model(params, np.asarray(pose, float), loop).select(
@@ -469,7 +476,7 @@ def platform_model(params: RobotFile, loop: str = "position",
 
 
 def platform_frf(params: RobotFile, freqs_hz: np.ndarray, loop: str = "position",
-                 pose: Sequence[float] = (0.0, 0.0, 0.0), gains: GainSet | None = None,
+                 pose: ArrayLike = (0.0, 0.0, 0.0), gains: GainSet | None = None,
                  count: int = 2, axis: str = "z", minimum: int | None = None) -> PlatformFRF:
     """The platform FRF along ``axis`` with its ``count`` resonances (Figure 21: z).
 
@@ -484,7 +491,7 @@ def platform_frf(params: RobotFile, freqs_hz: np.ndarray, loop: str = "position"
 
 
 def platform_spectra(params: RobotFile, gain_sets: Sequence[GainSet],
-                     freqs_hz: np.ndarray, pose: Sequence[float] = (0.0, 0.0, 0.0)
+                     freqs_hz: np.ndarray, pose: ArrayLike = (0.0, 0.0, 0.0)
                      ) -> list[PlatformFRF]:
     """The platform z FRF (and so its PSD) of the full cascade for each gain set (Figs. 23, 24)."""
     return [platform_frf(params, freqs_hz, "position", pose, gs) for gs in gain_sets]
