@@ -7,8 +7,6 @@ import math
 import sys
 from typing import Any
 
-import numpy as np
-
 from pinflex.cli.common import (
     add_config,
     add_json,
@@ -27,7 +25,7 @@ from pinflex.exceptions import ConfigError
 
 
 def _defaults():
-    from pinflex.tuning.optimize import GainBounds, TuningLimits
+    from pinflex.tuning.limits import GainBounds, TuningLimits
 
     return TuningLimits(), GainBounds()
 
@@ -129,14 +127,15 @@ def _check(args: argparse.Namespace) -> None:
                           key="--workers")
 
 
-def _map_bounds(args: argparse.Namespace, params) -> np.ndarray | None:
+def _map_bounds(args: argparse.Namespace, params) -> list[list[float]] | None:
     """The map's box (3, 2) [m]: ``--map-bounds``, else the kind's (None).
 
     Raises:
         ConfigError: a robot without a workspace box, ``--worst`` > 0 and no ``--map-bounds``.
     """
     if args.map_bounds is not None:
-        return np.asarray(args.map_bounds, dtype=float).reshape(3, 2)
+        b = [float(v) for v in args.map_bounds]
+        return [b[0:2], b[2:4], b[4:6]]
     if args.worst > 0 and params.kind == "urdf":
         raise ConfigError(
             f"--worst {args.worst}: a [robot] urdf robot has no default workspace box to map; "
@@ -146,7 +145,7 @@ def _map_bounds(args: argparse.Namespace, params) -> np.ndarray | None:
 
 
 def _limits(args: argparse.Namespace):
-    from pinflex.tuning.optimize import GainBounds, TuningLimits
+    from pinflex.tuning.limits import GainBounds, TuningLimits
 
     options = (("min_damping", "--min-damping"), ("max_peak_ratio", "--max-peak-ratio"),
                ("min_gain_margin_db", "--min-gain-margin"),
@@ -216,6 +215,8 @@ def run(args: argparse.Namespace) -> int:
     check_outputs(args, {"--out": args.out})
     params = parameters(args)
     limits, bounds = _limits(args)
+    import numpy as np
+
     map_box = _map_bounds(args, params)
     from pinflex.sweep.engine import RunOptions
     from pinflex.tuning.optimize import (

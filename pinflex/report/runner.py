@@ -47,6 +47,7 @@ from pinflex.coupled.system import CoupledSystem
 from pinflex.exceptions import ConfigError
 from pinflex.fileio import atomic_write_text, json_text, jsonable
 from pinflex.flexible.robot import robot_of
+from pinflex.plotting import save_figure
 from pinflex.report import figures, studies, trends
 from pinflex.report.paper import (
     DEVIATION_20SIM_ADAMS,
@@ -283,7 +284,7 @@ def run_report(params: RobotFile, out_dir: str | Path, resolution: str = "full",
     files: list[str] = []
 
     def fig(name: str, func, *args) -> None:
-        func(*args[:1], out / name, *args[1:])
+        save_figure(func(*args), out / name, dpi=figures.DPI)
         files.append(name)
 
     # ---- Figures 14, 17
