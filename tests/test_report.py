@@ -156,3 +156,72 @@ def test_report_tunes_gains_beyond_the_papers_best_set(report):
     assert tuning["bandwidth_ratio"] > 1.0
     assert (out / tuning["robot_file"]).is_file()
     assert "Controller tuning" in (out / "summary.md").read_text()
+
+
+REPORT_LITERALS = {
+    "frequency_table": [[214.80939438073906, 595.0572872147455],
+                        [234.71807567690308, 531.3431141135715],
+                        [229.11118587089751, 524.844910275228]],
+    "servo_bandwidth_hz": [299.0377683839972, 416.69600049713245, 507.8328024230446,
+                           0.7263127353666289, 0.9722477802655481, 1.2196092500646285],
+    "servo_phase_margin_deg": [8.909218115887882, 6.7879267235947225, 5.682944002537965,
+                               89.12539969012573, 88.84328564901966, 88.56889101420302],
+    "rise_time_s": [0.0009481429974082679, 0.000655501788247005, 0.0005291986271682661,
+                    0.48147785884771527, 0.360011881911945, 0.2864306227338114],
+    "overshoot_pct": [56.603930505871446, 70.09561137979115, 76.34300470515585],
+    "platform": [[214.80939438073906, 0.005119414819599388, 8.091811260759291e-08],
+                 [595.0572872147455, 0.0002555926229919397, 9.371077266352729e-05]],
+    "eigen_hz": [214.79114395669973, 595.0268093961861, 214.8013179323242, 595.0572872114516],
+    "psd_hz": [214.80939438073906, 595.0572872147455, 214.76583325790074, 595.0881612251148,
+               214.77374948477882, 595.1260952980994, 214.8141752808543, 595.0585416731079,
+               214.81178032075056, 595.0579132157056, 214.80939438073906, 595.0572872147455],
+    "sweep_max_m": 2.216665989468341e-06,
+    "calibrated": [0.005178349247782961, 0.03369807709876291, 0.005110541660670766,
+                   0.03410841612605498],
+    "tuned": [98130.56233854778, 0.06905284418578339, 0.0017275031313338715,
+              15.611482587597365],
+}
+"""The reduced report's summary.json numbers before the report took any robot kind
+(main cc0f858, where the rotary and URDF paths did not exist): the linear Delta's
+report must not change. Equal to the last bit when captured on the branch."""
+
+REPORT_REL = 1e-9
+"""Relative tolerance of those numbers (the closed-form and linear-algebra paths are
+deterministic; 1e-9 leaves room for a BLAS of another build)."""
+
+TUNED_REL = 1e-6
+"""The tuned gains: SLSQP's end point moves with round-off in its gradients (its ftol
+1e-10 on log f_b), so held looser."""
+
+
+def test_linear_delta_report_numbers_are_unchanged(report):
+    """The paper's robot: summary.json's numbers as before any other robot kind."""
+    _, out, _ = report
+    s = json.loads((out / "summary.json").read_text())
+    assert s["paper_robot"] is True and "not_applicable" not in s
+    got = {
+        "frequency_table": [[r["model_hz"] for r in rows]
+                            for rows in s["frequency_table"].values()],
+        "servo_bandwidth_hz": [r["bandwidth_hz"] for loop in ("velocity", "position")
+                               for r in s["servo_frequency_responses"][loop]],
+        "servo_phase_margin_deg": [r["phase_margin_deg"] for loop in ("velocity", "position")
+                                   for r in s["servo_frequency_responses"][loop]],
+        "rise_time_s": [r["rise_time_s"] for loop in ("velocity", "position")
+                        for r in s["step_responses"][loop]],
+        "overshoot_pct": [r["overshoot_pct"] for r in s["step_responses"]["velocity"]],
+        "platform": [[r["frequency_hz"], r["damping_ratio"], r["peak_compliance_m_per_n"]]
+                     for r in s["platform_frf"]["resonances"]],
+        "eigen_hz": s["platform_frf"]["eigen_mechanical_hz"]
+        + s["platform_frf"]["eigen_coupled_hz"],
+        "psd_hz": [r["frequency_hz"] for key in ("velocity_sets", "position_gains")
+                   for e in s["platform_psd"][key] for r in e["resonances"]],
+        "sweep_max_m": s["sweep"]["max_platform_z_m"],
+        "calibrated": [v for c in s["calibrations"].values() for v in c["parameters"].values()],
+    }
+    for key, value in got.items():
+        np.testing.assert_allclose(value, REPORT_LITERALS[key], rtol=REPORT_REL, err_msg=key)
+    tuned = s["tuning"]["tuned"]
+    np.testing.assert_allclose([tuned["gains"][k] for k in ("kpp", "kpv", "tiv")]
+                               + [tuned["bandwidth_hz"]], REPORT_LITERALS["tuned"],
+                               rtol=TUNED_REL)
+    assert [r["overshoot_pct"] for r in s["step_responses"]["position"]] == [0.0, 0.0, 0.0]
