@@ -293,3 +293,25 @@ def test_check_move_on_the_rotary_delta(tuned_cli):
     assert check["current_limit_a"] is None and check["motor_speed_limit_rad_s"] is None
     assert 0.0 < check["peak_voltage_v"] <= 300.0 and check["within_limits"]
     assert check["peak_current_a"] > 0.0 and check["peak_motor_speed_rad_s"] > 0.0
+
+
+def test_cli_tunes_the_rotary_delta_with_flexible_arms(tmp_path):
+    """``[arm] flexible = true``: tuned (k_pp), written back with the arms still flexible,
+    and the written robot's coupled closed loop is stable and damped as stated."""
+    config = tmp_path / "flexible.toml"
+    config.write_text('[robot]\nkind = "rotary_delta"\n[arm]\nflexible = true\n')
+    out = tmp_path / "tuned.toml"
+    text = io.StringIO()
+    with contextlib.redirect_stdout(text), contextlib.redirect_stderr(io.StringIO()):
+        status = main(["tune", "--config", str(config), "--out", str(out), "--worst", "0",
+                       "--kpv-range", "0.35", "0.35", "--tiv-range", "0.0102", "0.0102",
+                       "--json"])
+    assert status == 0
+    result = json.loads(text.getvalue())
+    assert result["tuned"]["feasible"]
+    written = load_robot_file(out)
+    assert written.arm.flexible
+    assert written.control.kpp == pytest.approx(result["tuned"]["gains"]["kpp"], rel=1e-12)
+    modes = modal_summary(coupled_linear_model(CoupledSystem(written, "position"), HOME))
+    assert np.all(modes.real_poles < 0.0)
+    assert np.min(modes.damping_ratios) >= TuningLimits().min_damping * (1 - LIMIT_TOL)
