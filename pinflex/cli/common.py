@@ -118,7 +118,16 @@ def delta_kind(args: argparse.Namespace, command: str) -> DeltaKind:
 
 
 def home_pose(params: RobotFile) -> list[float]:
-    """The home pose of a Delta kind [m] (linear: 0 0 0; rotary: 0 0 -L_b)."""
+    """The home pose [m]: linear Delta 0 0 0, rotary 0 0 -L_b, a URDF robot's reference one.
+
+    (A URDF robot's is its end effector in the extension's reference configuration.)
+    """
+    from pinflex.robot_file import UrdfRobotFile
+
+    if isinstance(params, UrdfRobotFile):
+        from pinflex.robots import build_robot
+
+        return [float(v) for v in build_robot(params).home_pose]
     home = getattr(params, "home_pose", None)
     return [0.0, 0.0, 0.0] if home is None else [float(v) for v in home]
 

@@ -6,7 +6,7 @@ import argparse
 from collections.abc import Callable
 from typing import TYPE_CHECKING
 
-from pinflex.cli.common import add_config, add_pose, delta_kind, emit, home_pose, parameters
+from pinflex.cli.common import add_config, add_pose, emit, home_pose, parameters
 from pinflex.cli.sweep_options import add_sweep_options, check_sweep_outputs, run_resumable
 from pinflex.exceptions import ConfigError
 from pinflex.sweep.defaults import KINDS
@@ -120,7 +120,7 @@ def run_sweep_command(args: argparse.Namespace) -> int:
     from pinflex.sweep.parameter_sweep import parameter_sweep
 
     check_sweep_outputs(args)
-    params, values = delta_kind(args, "sweep"), _values(args.set)
+    params, values = parameters(args), _values(args.set)
     res = _execute(args, "sweep", lambda **kw: parameter_sweep(params, values, **kw))
     return 130 if res is None else _summary(args, res)
 
@@ -130,7 +130,7 @@ def run_montecarlo_command(args: argparse.Namespace) -> int:
     from pinflex.sweep.montecarlo import monte_carlo
 
     check_sweep_outputs(args)
-    params, spec = delta_kind(args, "montecarlo"), _spec(args.dist)
+    params, spec = parameters(args), _spec(args.dist)
     res = _execute(args, "montecarlo",
                    lambda **kw: monte_carlo(params, spec, args.draws, args.seed, **kw))
     return 130 if res is None else _summary(args, res)
