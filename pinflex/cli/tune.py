@@ -317,14 +317,14 @@ def _move_check(params, gains: dict[str, float]) -> dict[str, Any]:
     builds it); a limit the robot does not state (the rotary Delta's current and motor
     speed) is reported as None and not judged.
     """
-    from pinflex.cli.simulate import _trajectory
     from pinflex.coupled.system import CoupledSystem
     from pinflex.motion.shaping import verify_move
+    from pinflex.motion.trajectories import trajectory_by_name
     from pinflex.tuning.optimize import tuned_parameters
 
     tuned = tuned_parameters(params, gains)
     cs = CoupledSystem(tuned, "position")
-    check, _ = verify_move(cs, _trajectory("point_to_point", tuned, cs.robot))
+    check, _ = verify_move(cs, trajectory_by_name("point_to_point", cs.robot))
     limits = {key: _drive_limit(cs, tuned, key)
               for key in ("supply_voltage", "max_current", "max_motor_speed")}
     peaks = {"supply_voltage": check.peak_voltage, "max_current": check.peak_current,
