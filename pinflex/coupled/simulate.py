@@ -29,8 +29,9 @@ rotary Delta), ``motor_speed`` [rad/s],
 Two integrators (``method``): IDAS on the index-1 DAE (error-controlled,
 for stiff robot files), and the fixed-step explicit RK4 of
 :mod:`pinflex.coupled.fixed_step` on the explicit ODE, its step set from the fastest
-mode of the linearization so that every mode keeps its frequency to 0.1 %
-(the real-time path once compiled).
+mode of the linearization so that every mode the output resolves keeps its frequency
+to 0.1 % and faster ones stay stable, their error stated in that module (the
+real-time path once compiled).
 """
 
 from __future__ import annotations
@@ -49,6 +50,7 @@ from typing import Any
 import casadi as ca
 import numpy as np
 
+from pinflex._buffered import ColumnsFunction
 from pinflex._checks import finite_vector
 from pinflex._display import html_table, short_repr
 from pinflex.coupled import compile_cache, fixed_step
@@ -277,16 +279,16 @@ def _held(values: np.ndarray, t) -> tuple[np.ndarray, np.ndarray]:
     return np.tile(values, (n, 1)), np.zeros((n, values.size))
 
 
-_INTEGRATORS: dict[tuple, tuple[CoupledSystem, ca.Function]] = {}
+_INTEGRATORS: dict[tuple, tuple[CoupledSystem, ca.Function | ColumnsFunction]] = {}
 """The last integrator built, with its system (held, so that its id cannot be reused)."""
 
 
-def _cached(key: tuple, cs: CoupledSystem) -> ca.Function | None:
+def _cached(key: tuple, cs: CoupledSystem) -> Any:
     entry = _INTEGRATORS.get(key)
     return entry[1] if entry is not None and entry[0] is cs else None
 
 
-def _remember(key: tuple, cs: CoupledSystem, fun: ca.Function) -> ca.Function:
+def _remember(key: tuple, cs: CoupledSystem, fun: Any) -> Any:
     _INTEGRATORS.clear()
     _INTEGRATORS[key] = (cs, fun)
     return fun
@@ -296,12 +298,13 @@ METHODS = ("bdf", "rk4")
 
 
 def _fixed_step_integrator(cs: CoupledSystem, dt: float, n: int, substeps: int,
-                           jit: bool) -> ca.Function:
+                           jit: bool) -> ColumnsFunction:
     key = ("rk4", id(cs), dt, n, substeps, jit)
     fun = _cached(key, cs)
     if fun is None:
         cache = compile_cache.trusted_cache() if jit else compile_cache.cache_directory()
-        fun = _remember(key, cs, fixed_step.rk4_chunk(cs, dt, n, substeps, jit, cache))
+        fun = _remember(key, cs, ColumnsFunction(
+            fixed_step.rk4_chunk(cs, dt, n, substeps, jit, cache)))
     return fun
 
 
@@ -413,7 +416,8 @@ def simulate(
         progress: called as ``progress(t_done, duration)`` after each chunk.
         method: ``"bdf"`` (IDAS on the DAE, error-controlled by ``rtol``/``atol``) or
             ``"rk4"`` (fixed-step explicit, :mod:`pinflex.coupled.fixed_step`: every linear mode's
-            frequency to 0.1 %, compiled to C when ``jit``; ``rtol``/``atol`` unused).
+            frequency to 0.1 % up to the output's Nyquist frequency, compiled to C when
+            ``jit``; ``rtol``/``atol`` unused).
         max_step: RK4 only: an upper bound on the step [s] (default: from the fastest mode).
         allow_unstable: simulate even when the linearization at ``op`` has a growing
             eigenvalue (the result then shows the divergence, or the voltage limit).
@@ -457,10 +461,10 @@ def simulate(
                  allow_unstable, "allow_unstable (--allow-unstable)")
     rk4_step = None
     if method == "rk4":
-        substeps = fixed_step.substeps_for(fixed_step.spectral_radius(cs, op, linear), dt,
-                                           max_step)
+        speeds = fixed_step.step_rates(cs, op, linear, nyquist=math.pi / dt)
+        substeps = fixed_step.substeps_for(speeds.spectral_radius, dt, max_step, speeds.resolved)
         rk4_step = dt / substeps
-        integ = _fixed_step_integrator(cs, dt, n_chunk, substeps, jit)
+        integ: Any = _fixed_step_integrator(cs, dt, n_chunk, substeps, jit)
         log.info("RK4: %d steps of %.4g s per output interval", substeps, dt / substeps)
     else:
         integ = _integrator(cs, dt, n_chunk, rtol, atol, jit)
@@ -493,6 +497,12 @@ def simulate(
     x = op.x.copy()
     xs = np.empty((n_total + 1, cs.n_states))
     xs[0] = x
+    fixed = method == "rk4"  # the compiled chunk also returns the samples' outputs
+    if fixed:
+        y = np.empty((n_total + 1, len(cs.output_names)))
+        resid = np.empty(n_total + 1)
+        y[0] = np.array(cs.outputs(x, u_samples[0])).ravel()
+        resid[0] = float(cs.loop_residual(x))
     done = 0
     while done < n_total:
         n = min(n_chunk, n_total - done)
@@ -500,8 +510,12 @@ def simulate(
         block = coef[done:done + n_chunk]  # (n_chunk, n_u, 4)
         params = block.transpose(0, 2, 1).reshape(n_chunk, 4 * n_u).T  # column k: interval k
         try:
-            if method == "rk4":
-                xf = np.array(integ(x, params))[:, :n]
+            if fixed:  # columns: samples (the chunk's C-ordered buffers)
+                xf_cols, yf, rf = integ(x, block.transpose(0, 2, 1),
+                                        u_samples[done + 1:done + 1 + n_chunk])
+                xf = xf_cols[:n].T
+                y[done + 1:done + n + 1] = yf[:n]
+                resid[done + 1:done + n + 1] = rf[:n, 0]
             else:
                 xdd, lam = cs.accelerations(x, u_samples[done])
                 res = integ(x0=x, z0=np.concatenate([xdd, lam]), p=params.ravel(order="F"))
@@ -520,8 +534,9 @@ def simulate(
     wall = time.perf_counter() - start
     t_arr = knots[: n_total + 1]
     u_arr = u_samples[: n_total + 1]
-    y = np.array(cs.outputs.map(t_arr.size)(xs.T, u_arr.T)).T
-    resid = np.array(cs.loop_residual.map(t_arr.size)(xs.T)).ravel()
+    if not fixed:
+        y = np.array(cs.outputs.map(t_arr.size)(xs.T, u_arr.T)).T
+        resid = np.array(cs.loop_residual.map(t_arr.size)(xs.T)).ravel()
     log.info("simulated %.4g s in %.4g s (real-time factor %.3g)", duration, wall,
              duration / wall if wall else math.inf)
     return SimulationResult(cs, t_arr, xs, y, resid, wall, method, rk4_step)

@@ -76,6 +76,46 @@ class RotaryDeltaKinematics:
             out[i] = math.remainder(theta, 2.0 * math.pi)
         return out
 
+    def inverse_path(self, poses: np.ndarray) -> np.ndarray:
+        """Arm angles [rad], shape (n, 3), for platform positions ``poses`` (n, 3) [m].
+
+        Vectorised :meth:`inverse` (the same closed form, all samples at once: a
+        trajectory's references without a Python loop; equal to it to round-off).
+
+        Raises:
+            UnreachablePoseError: a non-finite sample, or naming the first sample and chain
+                whose arm and rods cannot reach.
+        """
+        poses = np.asarray(poses, dtype=float).reshape(-1, 3)
+        if not np.isfinite(poses).all():
+            bad = int(np.argmin(np.isfinite(poses).all(axis=1)))
+            as_point(poses[bad], "pose")  # raises, naming the sample
+        g, u = self.params.geometry, self.params.radial_units
+        la, lb = g.arm_length, g.rod_length
+        e = poses[:, None, :] + (g.platform_radius - g.base_radius) * u  # (n, 3, 3)
+        e_u, e_z = np.einsum("nik,ik->ni", e, u), e[..., 2]
+        rho = np.hypot(e_u, e_z)
+        k = (np.einsum("nik,nik->ni", e, e) + (la**2 - lb**2)) / (2.0 * la)
+        out_of_reach = np.abs(k) > rho * (1.0 - SINGULAR_MARGIN)
+        out_of_reach |= rho <= 0.0
+        if out_of_reach.any():
+            n, i = (int(j) for j in np.argwhere(out_of_reach)[0])
+            raise UnreachablePoseError(
+                f"pose {_fmt(poses[n])} is outside the workspace: the arm and rods of chain "
+                f"{i + 1} cannot reach (its platform joints lie "
+                f"{math.sqrt(float(e[n, i] @ e[n, i])):.6g} m from its motor axis' centre, arm "
+                f"{la:.6g} m, rods {lb:.6g} m)",
+                chain=i + 1,
+            )  # fmt: skip
+        delta, half = np.arctan2(e_z, e_u), np.arccos(k / rho)
+        roots = np.stack((half - delta, -delta - half))  # (2, n, 3)
+        reach = np.abs(g.base_radius + la * np.cos(roots))
+        theta = np.where(reach[0] >= reach[1], roots[0], roots[1])  # in [-2 pi, 2 pi]
+        # theta -/+ 2 pi is exact there (Sterbenz): math.remainder(theta, 2 pi) to the bit
+        wrap = np.abs(theta) > math.pi
+        theta[wrap] -= np.copysign(2.0 * math.pi, theta[wrap])
+        return theta
+
     def chords(self, pose: np.ndarray, arms: np.ndarray | None = None) -> np.ndarray:
         """Unit rod directions B_i -> P_i, shape (3, 3), one per row."""
         pose = as_point(pose, "pose")
@@ -122,7 +162,7 @@ class RotaryDeltaKinematics:
         pose, vel, acc = (np.asarray(a, dtype=float).reshape(-1, 3)
                           for a in (pose, velocity, acceleration))
         g, u = self.params.geometry, self.params.radial_units
-        arms = np.array([self.inverse(p) for p in pose])  # (n, 3)
+        arms = self.inverse_path(pose)  # (n, 3)
         c, s = np.cos(arms)[..., None], np.sin(arms)[..., None]
         arm = g.arm_length * (c * u[None] - s * E_Z)  # B - A, (n, 3, 3)
         tangent = -g.arm_length * (s * u[None] + c * E_Z)  # B'
