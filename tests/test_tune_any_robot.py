@@ -279,21 +279,22 @@ def test_urdf_with_values_checks_the_key_and_the_value(files):
 
 
 def test_check_move_on_the_rotary_delta(tuned_cli):
-    """``--check-move`` on a robot without current and speed limits: peaks, voltage judged.
+    """``--check-move`` on the rotary Delta: its own drive limits, the move within them.
 
-    The default point_to_point move from the home pose on the nonlinear model (RK4); the
-    rotary robot file states no max_current or max_motor_speed, so only the supply
-    voltage is a limit (reported as None, not judged, for the others).
+    The default point_to_point move from the home pose on the nonlinear model (RK4),
+    judged against the rotary robot file's supply voltage, current and motor-speed limits.
     """
     from pinflex.cli.tune import _move_check
 
     _, result, _ = tuned_cli[0]
     check = _move_check(RotaryDeltaParameters(), result["tuned"]["gains"])
-    assert check["voltage_limit_v"] == 300.0
-    assert check["current_limit_a"] is None and check["motor_speed_limit_rad_s"] is None
-    assert 0.0 < check["peak_voltage_v"] <= 300.0 and check["within_limits"]
-    assert check["peak_current_a"] > 0.0 and check["peak_motor_speed_rad_s"] > 0.0
-
+    drive = RotaryDeltaParameters().drive
+    assert check["voltage_limit_v"] == drive.supply_voltage
+    assert check["current_limit_a"] == drive.max_current
+    assert check["motor_speed_limit_rad_s"] == drive.max_motor_speed
+    assert 0.0 < check["peak_voltage_v"] <= drive.supply_voltage and check["within_limits"]
+    assert 0.0 < check["peak_current_a"] <= drive.max_current
+    assert 0.0 < check["peak_motor_speed_rad_s"] <= drive.max_motor_speed
 
 def test_cli_tunes_the_rotary_delta_with_flexible_arms(tmp_path):
     """``[arm] flexible = true``: tuned (k_pp), written back with the arms still flexible,

@@ -314,8 +314,8 @@ def _move_check(params, gains: dict[str, float]) -> dict[str, Any]:
     """The default point_to_point move with the gains, on the nonlinear model (RK4).
 
     The move starts at the robot's home pose (end-effector space, as ``pinflex simulate``
-    builds it); a limit the robot does not state (the rotary Delta's current and motor
-    speed) is reported as None and not judged.
+    builds it); a limit the robot does not state (a URDF robot whose actuators and robot
+    file give no ``max_current`` or ``max_motor_speed``) is reported as None, not judged.
     """
     from pinflex.coupled.system import CoupledSystem
     from pinflex.motion.shaping import verify_move
