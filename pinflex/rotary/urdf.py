@@ -55,7 +55,10 @@ def arm_joint(chain: int) -> str:
 def motor_frame(params: RotaryDeltaParameters, chain: int) -> np.ndarray:
     """Rotation of motor ``chain`` (0-based)'s joint frame in the world: columns u_i, w_i, e_z."""
     u = params.radial_units[chain]
-    return np.column_stack([u, np.cross([0.0, 0.0, 1.0], u), [0.0, 0.0, 1.0]])
+    ux, uy, uz = float(u[0]), float(u[1]), float(u[2])
+    # w = e_z x u, with the products of np.cross (so the same bits, signed zeros too)
+    w = (0.0 * uz - 1.0 * uy, 1.0 * ux - 0.0 * uz, 0.0 * uy - 0.0 * ux)
+    return np.array([[ux, w[0], 0.0], [uy, w[1], 0.0], [uz, w[2], 1.0]])
 
 
 def universal_frame(params: RotaryDeltaParameters, chain: int, theta: float) -> np.ndarray:
