@@ -14,7 +14,7 @@ from pinflex.sweep.montecarlo import draw_parameters
 
 
 def test_montecarlo_command_writes_the_seeded_draws(cli, tmp_path):
-    """`pinflex montecarlo` writes the seeded draws and each drawn robot's modes."""
+    """`pinflex montecarlo` writes the seeded draws with their modes; a rerun resumes all."""
     out = tmp_path / "mc.parquet"
     argv = ["montecarlo", "--dist", "rod.mass", "normal", 0.032, 0.002, "--draws", 3,
             "--seed", 5, "--pose", 0.01, 0, 0, "--modes", 2, "--out", out, "--workers", 1,
