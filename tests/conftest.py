@@ -15,13 +15,13 @@ import os
 for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
     os.environ.setdefault(_var, "1")
 
-from collections.abc import Callable  # noqa: E402
+from collections.abc import Callable  # noqa: E402 (after the BLAS thread setting above)
 
-import pytest
+import pytest  # noqa: E402 (after the BLAS thread setting above)
 
-from pinflex.cli.main import main
-from pinflex.delta.robot import Delta
-from pinflex.params import DeltaParameters
+from pinflex.cli.main import main  # noqa: E402
+from pinflex.delta.robot import Delta  # noqa: E402
+from pinflex.params import DeltaParameters  # noqa: E402
 
 CliRunner = Callable[..., tuple[int, str, str]]
 """``cli(*argv) -> (exit status, stdout, stderr)``; arguments are converted with ``str``."""
