@@ -9,14 +9,17 @@ import numpy as np
 import pytest
 import scipy.optimize
 
-from pinflex.linear.analysis import bandwidth_hz, margins, modal_summary
 from pinflex.cli.main import main
-from pinflex.servo.control import Block, PositionP, Series, VelocityPI
-from pinflex.coupled.system import CoupledSystem
 from pinflex.coupled.linearization import coupled_linear_model, coupled_modes
+from pinflex.coupled.system import CoupledSystem
 from pinflex.exceptions import ConfigError, UnreachablePoseError
+from pinflex.linear.analysis import bandwidth_hz, margins, modal_summary
 from pinflex.linear.model import LinearModel
 from pinflex.params import DeltaParameters, load_parameters
+from pinflex.servo.control import Block, PositionP, Series, VelocityPI
+from pinflex.sweep.engine import RunOptions
+from pinflex.sweep.workspace_map import make_grid
+from pinflex.tuning.loops import GainLoop
 from pinflex.tuning.optimize import (
     GainBounds,
     TuningLimits,
@@ -25,9 +28,6 @@ from pinflex.tuning.optimize import (
     tune,
     worst_poses,
 )
-from pinflex.tuning.loops import GainLoop
-from pinflex.sweep.engine import RunOptions
-from pinflex.sweep.workspace_map import make_grid
 
 POSE = np.array([0.02, -0.03, -0.05])
 """An off-centre pose (the chains differ)."""
@@ -64,15 +64,18 @@ LIFTED_CLI = ("--cascade-ratio", "0", "--max-sensitivity", "1e9", "--max-noise-g
 
 @pytest.fixture(scope="module")
 def plant():
+    """The default linear Delta's open-loop coupled linear model at POSE."""
     return coupled_linear_model(CoupledSystem(DeltaParameters(), "open"), POSE)
 
 
 @pytest.fixture(scope="module")
 def problem():
+    """The default tuning problem (default limits and bounds) at POSE alone."""
     return TuningProblem(DeltaParameters(), [POSE])
 
 
 def test_gain_loop_is_the_coupled_closed_loop(plant):
+    """GainLoop equals the CoupledSystem's position loop: FRFs to MODEL_REL, poles to 1e-8."""
     kpp, kpv, tiv = np.exp(GAINS)
     params = DeltaParameters().with_values(**{"control.kpp": kpp, "control.kpv": kpv,
                                               "control.tiv": tiv})
@@ -89,6 +92,7 @@ def test_gain_loop_is_the_coupled_closed_loop(plant):
 
 
 def test_gradients_match_central_differences(problem):
+    """Exact objective and limit gradients equal central differences to FD_REL + FD_ABS per row."""
     jac = problem.constraints_jacobian(GAINS)
     grad = problem.objective_gradient(GAINS)
     names = [e.name for e in problem.figures(GAINS)[1]]
@@ -198,6 +202,7 @@ def _loops_from_injection(params, systems, pose):
 
 
 def test_cli_tunes_and_gains_meet_every_limit_independently(tmp_path, capsys):
+    """`tune`'s written gains meet every limit, rechecked by modes, FRFs, injection to LIMIT_TOL."""
     out = tmp_path / "tuned.toml"
     status = main(["tune", "--out", str(out), "--worst", "0",
                    "--extra-pose", *map(str, POSE), "--json"])
@@ -239,6 +244,7 @@ def test_cli_tunes_and_gains_meet_every_limit_independently(tmp_path, capsys):
 
 
 def test_cli_text_reports_the_comparison(tmp_path, capsys):
+    """The text output shows progress, the paper's best set and the limit; the file is written."""
     out = tmp_path / "t.toml"
     status = main(["tune", "--out", str(out), "--worst", "0", "--kpv-range", "0.0416", "0.0416",
                    "--tiv-range", "9.2e-4", "9.2e-4", *LIFTED_CLI])
@@ -251,6 +257,7 @@ def test_cli_text_reports_the_comparison(tmp_path, capsys):
 
 
 def test_cli_infeasible_limits_clear_error(tmp_path, capsys):
+    """Limits no gains meet exit 2 naming the option that cannot be met; no file is written."""
     out = tmp_path / "never.toml"
     # the velocity loops do not see k_pp: at the paper's k_pv, T_iv their margin is 8.9 deg
     status = main(["tune", "--out", str(out), "--worst", "0", "--kpv-range", "2", "2",
@@ -269,18 +276,21 @@ def test_cli_infeasible_limits_clear_error(tmp_path, capsys):
     (["--worst", "-1"], "--worst -1: must be a whole number >= 0"),
 ])
 def test_cli_bad_options(tmp_path, capsys, args, message):
+    """An out-of-range tuning option exits 2 naming the option, the value and the rule."""
     status = main(["tune", "--out", str(tmp_path / "x.toml"), *args])
     assert status == 2
     assert message in capsys.readouterr().err
 
 
 def test_limits_errors_carry_the_key():
+    """A bad TuningLimits value raises a ConfigError naming the key and the value."""
     with pytest.raises(ConfigError, match=r"min_position_phase_margin_deg = 200.0") as exc:
         TuningLimits(min_position_phase_margin_deg=200.0)
     assert exc.value.key == "min_position_phase_margin_deg"
 
 
 def test_worst_poses_are_the_lowest_first_frequency():
+    """worst_poses picks the grid pose of lowest first coupled mode (brute force); 0 picks none."""
     params = DeltaParameters()
     with cf.ThreadPoolExecutor(1) as ex:
         poses = worst_poses(params, 1, (3, 1, 1), RunOptions(executor=ex))
