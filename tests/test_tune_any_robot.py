@@ -76,11 +76,13 @@ def files(tmp_path_factory):
 
 @pytest.fixture(scope="module")
 def plant():
+    """The default rotary Delta's open-loop coupled linear model at POSE."""
     return coupled_linear_model(CoupledSystem(RotaryDeltaParameters(), "open"), POSE)
 
 
 @pytest.fixture(scope="module")
 def problem():
+    """The default rotary Delta tuning problem (default limits and bounds) at POSE."""
     return TuningProblem(RotaryDeltaParameters(), [POSE])
 
 
@@ -270,6 +272,7 @@ def test_mixed_actuator_kinds_are_refused():
 
 
 def test_urdf_with_values_checks_the_key_and_the_value(files):
+    """A URDF robot file's with_values sets a control key, refuses an unknown key or bad value."""
     spec = load_robot_file(files[1])
     assert spec.with_values(**{"control.kpp": 123.0}).control == {"kpp": 123.0}
     with pytest.raises(ConfigError, match="unknown key 'rod.mass'"):
@@ -296,9 +299,13 @@ def test_check_move_on_the_rotary_delta(tuned_cli):
     assert 0.0 < check["peak_current_a"] <= drive.max_current
     assert 0.0 < check["peak_motor_speed_rad_s"] <= drive.max_motor_speed
 
+
 def test_cli_tunes_the_rotary_delta_with_flexible_arms(tmp_path):
-    """``[arm] flexible = true``: tuned (k_pp), written back with the arms still flexible,
-    and the written robot's coupled closed loop is stable and damped as stated."""
+    """``[arm] flexible = true``: tuned (k_pp) and written back with the arms still flexible.
+
+    The written robot's coupled closed loop is stable and meets the default min_damping
+    (to LIMIT_TOL relative).
+    """
     config = tmp_path / "flexible.toml"
     config.write_text('[robot]\nkind = "rotary_delta"\n[arm]\nflexible = true\n')
     out = tmp_path / "tuned.toml"
