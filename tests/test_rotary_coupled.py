@@ -12,9 +12,8 @@
 
 from __future__ import annotations
 
-from pathlib import Path
-
 import json
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -35,6 +34,7 @@ SIGNALS = (("platform_force_z", "platform_z"), ("position_ref_1", "arm_1"),
 
 
 def _cli(capsys, *argv):
+    """Run the CLI on argv; return its exit status, stdout and stderr."""
     status = cli_main.main(list(argv))
     out = capsys.readouterr()
     return status, out.out, out.err
@@ -42,6 +42,7 @@ def _cli(capsys, *argv):
 
 @pytest.fixture(scope="module")
 def files(tmp_path_factory):
+    """The rotary Delta's robot file (elastic rods) and a ``[robot] urdf`` file of its URDF."""
     d = tmp_path_factory.mktemp("rotary")
     rotary = d / "rotary.toml"
     rotary.write_text('[robot]\nkind = "rotary_delta"\n[rod]\naxial = "elastic"\n')
@@ -54,12 +55,14 @@ def files(tmp_path_factory):
 
 @pytest.fixture(scope="module")
 def systems(files):
+    """The coupled position-loop systems of the rotary kind and of its URDF robot."""
     rotary, generic = (build_robot(load_robot_file(f)) for f in files)
     assert isinstance(rotary, RotaryDelta) and isinstance(generic, UrdfRobot)
     return CoupledSystem(rotary, "position"), CoupledSystem(generic, "position")
 
 
 def _rel(a, b) -> float:
+    """Largest pointwise relative difference of a from b (equal shapes)."""
     a, b = np.asarray(a), np.asarray(b)
     assert a.shape == b.shape
     return float(np.max(np.abs(a - b) / np.abs(b)))
@@ -67,6 +70,7 @@ def _rel(a, b) -> float:
 
 @pytest.mark.parametrize("pose", POSES)
 def test_urdf_path_gives_the_same_robot(systems, pose) -> None:
+    """The URDF robot is the kind's: mechanical and coupled modes, FRFs to 1e-9; A-D to 1e-12."""
     kind, generic = systems
     pose = np.array(pose)
     assert _rel(generic.robot.modes(pose).frequencies_hz, kind.robot.modes(pose).frequencies_hz)\
@@ -90,6 +94,7 @@ def test_urdf_path_gives_the_same_robot(systems, pose) -> None:
 
 
 def test_coupled_rotary_is_stable_at_default_gains(systems) -> None:
+    """At the default gains every pole has Re < -0.1 1/s and the arm's DC gain is 1 to 1e-3."""
     cs = systems[0]
     assert cs.output_names[3:6] == ("arm_1", "arm_2", "arm_3")
     for pose in POSES:
@@ -101,6 +106,7 @@ def test_coupled_rotary_is_stable_at_default_gains(systems) -> None:
 
 
 def test_lumped_loops_of_the_spec() -> None:
+    """The lumped load is n^2 J_load; the -3 dB bandwidths are the spec's 290 and 23 Hz to 3 %."""
     p = RotaryDeltaParameters()
     assert p.lumped_load_inertia == pytest.approx(0.04**2 * 1.35330e-2, rel=1e-5)
     f = np.geomspace(5.0, 1000.0, 2000)
@@ -112,6 +118,7 @@ def test_lumped_loops_of_the_spec() -> None:
 
 
 def test_cli_on_the_rotary_delta(files, capsys) -> None:
+    """ik/fk round-trip to 1e-12 m (kind) and 1e-10 m (URDF); statics, modes and frf run."""
     rotary, generic = (str(f) for f in files)
     status, out, err = _cli(capsys, "ik", "--config", rotary, "--pose", "0.1", "-0.05", "-0.6",
                             "--json")
@@ -150,12 +157,14 @@ def test_cli_on_the_rotary_delta(files, capsys) -> None:
      "free parameter 'slider.mass': must be a key of this rotary_delta robot file"),
 ])
 def test_cli_bad_input_on_the_rotary_delta(files, capsys, argv, match) -> None:
+    """An option wrong for the rotary Delta exits 2 with no output, naming the rule."""
     status, out, err = _cli(capsys, argv[0], "--config", str(files[0]), *argv[1:])
     assert status == 2 and out == ""
     assert match in err
 
 
 def test_cli_map_and_sweep_on_the_rotary_delta(files, capsys, tmp_path) -> None:
+    """`map` gives the rotary Delta's default z range; a `sweep` of elbow.mass moves f1."""
     rotary = str(files[0])
     status, out, err = _cli(capsys, "map", "--config", rotary, "--grid", "1", "1", "2",
                             "--modes", "2", "--out", str(tmp_path / "m.parquet"), "--no-figure",
@@ -173,8 +182,11 @@ def test_cli_map_and_sweep_on_the_rotary_delta(files, capsys, tmp_path) -> None:
 
 
 def test_cli_sweep_and_montecarlo_on_a_urdf_robot(files, capsys, tmp_path) -> None:
-    """A [robot] urdf robot varies its [drive]/[control] overrides: the same frequencies as
-    the rotary kind it was written from, for the same values and the same seeded draws."""
+    """A ``[robot] urdf`` robot's sweep and montecarlo give its kind's frequencies to 1e-9.
+
+    It varies its [drive]/[control] overrides: the same frequencies as the rotary kind it
+    was written from, for the same values and the same seeded draws.
+    """
     import pyarrow.parquet as pq
 
     runs = {
@@ -199,6 +211,7 @@ def test_cli_sweep_and_montecarlo_on_a_urdf_robot(files, capsys, tmp_path) -> No
 
 
 def test_cli_bad_input_on_a_urdf_robot(files, capsys) -> None:
+    """What a ``[robot] urdf`` robot lacks (kind, box, key, prismatic joint) exits 2 saying so."""
     status, _, err = _cli(capsys, "frf", "--config", str(files[1]), "--no-mechanics", "--input",
                           "position_ref_1", "--output", "actuator_1", "--freqs", "1")
     assert status == 2 and "--no-mechanics needs a robot kind" in err
