@@ -72,6 +72,10 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--max-step", type=float, default=None, metavar="H",
                    help="rk4 only: an upper bound on the step [s] (default: from the fastest "
                    "mode of the linearization)")
+    p.add_argument("--unresolved", choices=("keep", "damp"), default="keep",
+                   help="rk4 only: keep (default) the modes faster than the output's Nyquist "
+                   "rate to 0.56 %% in frequency, or damp them (only stable: a longer step, "
+                   "faster; the modes the output resolves keep 0.1 %%)")
     p.add_argument("--jit", action="store_true",
                    help="compile the equations to C first (bdf: about 2 min, rk4: about 15 s; "
                    "once, cached), then much faster")
@@ -155,7 +159,7 @@ def run(args: argparse.Namespace) -> int:
     res = simulate(cs, duration, op, commands, pulses, args.sample_rate, args.rtol, args.atol,
                    args.jit, None if bar is None else bar.update,
                    method=args.method, max_step=args.max_step,
-                   allow_unstable=args.allow_unstable)
+                   allow_unstable=args.allow_unstable, unresolved=args.unresolved)
     res.save(args.out, params.to_toml())
     saturation = res.voltage_saturation()
     result = {
@@ -166,6 +170,7 @@ def run(args: argparse.Namespace) -> int:
         "real_time_factor": res.real_time_factor,
         "max_loop_residual_m": float(np.max(res.loop_residual)),
         "method": args.method,
+        "unresolved": args.unresolved,
         "final_platform": res.y[-1, :3],
         "voltage_saturation": saturation,
     }

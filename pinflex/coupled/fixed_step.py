@@ -30,6 +30,19 @@ and the rule is the 0.6 of every mode. The linearization is the one at the initi
 state; the step of the start pose is kept for the whole run: the fastest modes are
 local rod modes (for the reference robot 874.3 Hz at home, 875.3 Hz at (0, 60, 0) mm).
 
+**Damping the unresolved modes** (``unresolved="damp"``, an option: the default
+``"keep"`` above conserves every mode). The output cannot show a mode above its
+Nyquist rate, so its frequency need not be kept, only the step be stable: with
+``rho h <= MAX_DAMPED_OMEGA_H`` = 2.5 (RK4's limit is ``2 sqrt 2`` = 2.83, a 13 %
+margin for the spectral radius to grow with pose) each such mode loses up to half its
+amplitude per step (``|R(2.5 i)|`` = 0.508, the least ``|R|`` on the imaginary axis),
+a numerical damping ratio of up to 0.27 -- deliberately, as the HHT-alpha and GSTIFF
+integrators of multibody codes damp what their step does not resolve. The modes the
+output resolves keep ``omega h <= 0.6``. The spectral radius is checked again at poses
+the motion reaches (:func:`check_step_along`). For the flexible-arm rotary Delta at a
+2 kHz output (first 20 modes, up to ~690 Hz, resolved) this is 5 steps of 100 us per
+sample instead of 12; at 5 kHz its 2.47 kHz mode is resolved and sets the step either way.
+
 **Inputs** are the same cubic Hermite polynomials per output interval as the
 IDAS path: each interval's four coefficient columns are an input of the step,
 so no lookup is needed.
@@ -60,6 +73,7 @@ from pathlib import Path
 import casadi as ca
 import numpy as np
 
+from pinflex._checks import one_of
 from pinflex._rk4 import rk4_step
 from pinflex.coupled import compile_cache
 from pinflex.coupled.linearization import coupled_linear_model
@@ -76,6 +90,18 @@ output resolves keeps its frequency to 0.56 % with a numerical damping ratio <= 
 
 RK4_STABILITY_LIMIT = 2.0 * math.sqrt(2.0)
 """RK4 is stable on the imaginary axis up to ``omega h = 2 sqrt 2``."""
+
+MAX_DAMPED_OMEGA_H = 2.5
+"""Largest ``rho h`` with ``unresolved="damp"``: stable with a 13 % margin to
+:data:`RK4_STABILITY_LIMIT`; there ``|R|`` = 0.508, a numerical damping ratio of 0.27."""
+
+UNRESOLVED = {"keep": MAX_UNRESOLVED_OMEGA_H, "damp": MAX_DAMPED_OMEGA_H}
+"""The ways of treating modes faster than the output resolves, and the largest ``rho h``
+of each: ``"keep"`` their frequency to 0.56 % (the default), ``"damp"`` only their stability."""
+
+ALONG_POSES = 4
+"""Poses along the motion (evenly spaced samples after the start, the last included) at
+which ``unresolved="damp"`` checks the step's stability again."""
 
 MAX_SUBSTEPS = 200
 """Most RK4 steps per output interval: each is unrolled into the integrator's graph (the
@@ -140,10 +166,11 @@ def spectral_radius(cs, op, linear=None) -> float:
 
 
 def substeps_for(rho: float, dt: float, max_step: float | None = None,
-                 resolved: float | None = None) -> int:
+                 resolved: float | None = None, unresolved: str = "keep") -> int:
     """RK4 substeps per output interval ``dt`` [s]: the step rule of the module docstring.
 
-    ``resolved h <= MAX_OMEGA_H`` and ``rho h <= MAX_UNRESOLVED_OMEGA_H``.
+    ``resolved h <= MAX_OMEGA_H`` and ``rho h <= UNRESOLVED[unresolved]``
+    (:data:`MAX_UNRESOLVED_OMEGA_H` or :data:`MAX_DAMPED_OMEGA_H`).
 
     Args:
         rho: spectral radius of the linearization [1/s].
@@ -151,11 +178,14 @@ def substeps_for(rho: float, dt: float, max_step: float | None = None,
         max_step: an upper bound on the step [s] set by the user (None: none).
         resolved: the largest |eigenvalue| of the modes that must keep their frequency
             to 0.1 % [1/s] (None: ``rho``, every mode).
+        unresolved: ``"keep"`` or ``"damp"`` (:data:`UNRESOLVED`).
 
     Raises:
         ConfigError: ``max_step`` is not positive, or too large for RK4 to be stable, or
-            the step needs more than :data:`MAX_SUBSTEPS` steps per output interval.
+            the step needs more than :data:`MAX_SUBSTEPS` steps per output interval, or
+            ``unresolved`` is not one of :data:`UNRESOLVED`.
     """
+    bound = UNRESOLVED[one_of("unresolved", unresolved, tuple(UNRESOLVED))]
     resolved = rho if resolved is None else resolved
     for name, rate in (("spectral radius", rho), ("resolved rate", resolved)):
         if not (math.isfinite(rate) and rate >= 0.0):
@@ -165,7 +195,7 @@ def substeps_for(rho: float, dt: float, max_step: float | None = None,
     if resolved > 0:
         bounds.append(MAX_OMEGA_H / resolved)
     if rho > 0:
-        bounds.append(MAX_UNRESOLVED_OMEGA_H / rho)
+        bounds.append(bound / rho)
     h_max = min(bounds)
     if max_step is not None:
         if not (math.isfinite(max_step) and max_step > 0.0):
@@ -188,6 +218,34 @@ def substeps_for(rho: float, dt: float, max_step: float | None = None,
             f"sample rate to at least {substeps / MAX_SUBSTEPS / dt:.4g} Hz, raise max_step, "
             "or use method bdf", key="max_step" if max_step is not None else "method")
     return substeps
+
+
+def check_step_along(cs, poses, step: float) -> float:
+    """The largest ``rho h`` at the equilibria of ``poses``; an unstable step is an error.
+
+    The step is chosen at the start pose and the spectral radius ``rho`` moves with the
+    pose; this linearizes at each of ``poses`` (platform positions [m]) and checks that
+    ``rho * step`` stays under :data:`RK4_STABILITY_LIMIT`.
+
+    Args:
+        cs: the coupled system.
+        poses: (n, 3) platform positions [m] the motion reached.
+        step: the RK4 step [s].
+
+    Raises:
+        SimulationError: RK4 is unstable at one of ``poses`` with ``step``.
+    """
+    worst = 0.0
+    for pose in np.atleast_2d(np.asarray(poses, dtype=float)):
+        rho = spectral_radius(cs, cs.operating_point(pose))
+        worst = max(worst, rho * step)
+        if rho * step > RK4_STABILITY_LIMIT:
+            raise SimulationError(
+                f"the RK4 step {step:.4g} s is unstable at the pose {np.round(pose, 6).tolist()} m "
+                f"the motion reached (fastest mode {rho / (2 * math.pi):.1f} Hz, rho h = "
+                f"{rho * step:.3f} > {RK4_STABILITY_LIMIT:.3f}): use unresolved = 'keep' or "
+                "a smaller max_step")
+    return worst
 
 
 def rk4_interval(rhs: ca.Function, n_states: int, n_inputs: int, dt: float,
@@ -298,5 +356,6 @@ def _compile(chunk: ca.Function, compiler: str, path: Path,
         compile_cache.record(path)
 
 
-__all__ = ["MAX_OMEGA_H", "MAX_UNRESOLVED_OMEGA_H", "StepRates", "rk4_amplification", "rk4_chunk",
+__all__ = ["ALONG_POSES", "MAX_DAMPED_OMEGA_H", "MAX_OMEGA_H", "MAX_UNRESOLVED_OMEGA_H",
+           "UNRESOLVED", "StepRates", "check_step_along", "rk4_amplification", "rk4_chunk",
            "rk4_interval", "spectral_radius", "step_rates", "substeps_for"]

@@ -51,7 +51,7 @@ import casadi as ca
 import numpy as np
 
 from pinflex._buffered import ColumnsFunction
-from pinflex._checks import finite_vector
+from pinflex._checks import finite_vector, one_of
 from pinflex._display import html_table, short_repr
 from pinflex.coupled import compile_cache, fixed_step
 from pinflex.coupled.linearization import coupled_linear_model
@@ -398,6 +398,7 @@ def simulate(
     method: str = "bdf",
     max_step: float | None = None,
     allow_unstable: bool = False,
+    unresolved: str = "keep",
 ) -> SimulationResult:
     """Simulate ``cs`` for ``duration`` [s] from ``op`` (default: rest at the home pose).
 
@@ -421,11 +422,17 @@ def simulate(
         max_step: RK4 only: an upper bound on the step [s] (default: from the fastest mode).
         allow_unstable: simulate even when the linearization at ``op`` has a growing
             eigenvalue (the result then shows the divergence, or the voltage limit).
+        unresolved: RK4 only: ``"keep"`` (default) keeps the modes faster than the output's
+            Nyquist rate to 0.56 % in frequency; ``"damp"`` only keeps them stable (step up to
+            ``rho h`` = 2.5, damping them heavily; the step's stability is checked again at
+            :data:`~pinflex.coupled.fixed_step.ALONG_POSES` poses of the motion), see
+            :mod:`pinflex.coupled.fixed_step`.
 
     Raises:
         ConfigError: a bad argument, too many samples or RK4 steps, or an unstable
             operating point (unless ``allow_unstable``).
-        SimulationError: the integrator failed.
+        SimulationError: the integrator failed, or with ``unresolved="damp"`` the step is
+            unstable at a pose the motion reached.
     """
     if not (math.isfinite(duration) and duration > 0.0):
         raise ConfigError(f"duration = {duration!r}: must be a positive number [s]",
@@ -442,6 +449,10 @@ def simulate(
             raise ConfigError(f"{name} = {value!r}: must be a number in (0, 1)", key=name)
     if max_step is not None and method != "rk4":
         raise ConfigError("max_step applies to method = 'rk4' only", key="max_step")
+    one_of("unresolved", unresolved, tuple(fixed_step.UNRESOLVED))
+    if unresolved != "keep" and method != "rk4":
+        raise ConfigError(f"unresolved = {unresolved!r} applies to method = 'rk4' only",
+                          key="unresolved")
     samples = duration * sample_rate_hz
     if samples < 1.0:
         raise ConfigError(f"duration = {duration!r} s: shorter than one output interval "
@@ -462,7 +473,8 @@ def simulate(
     rk4_step = None
     if method == "rk4":
         speeds = fixed_step.step_rates(cs, op, linear, nyquist=math.pi / dt)
-        substeps = fixed_step.substeps_for(speeds.spectral_radius, dt, max_step, speeds.resolved)
+        substeps = fixed_step.substeps_for(speeds.spectral_radius, dt, max_step, speeds.resolved,
+                                           unresolved)
         rk4_step = dt / substeps
         integ: Any = _fixed_step_integrator(cs, dt, n_chunk, substeps, jit)
         log.info("RK4: %d steps of %.4g s per output interval", substeps, dt / substeps)
@@ -539,6 +551,9 @@ def simulate(
         resid = np.array(cs.loop_residual.map(t_arr.size)(xs.T)).ravel()
     log.info("simulated %.4g s in %.4g s (real-time factor %.3g)", duration, wall,
              duration / wall if wall else math.inf)
+    if rk4_step is not None and unresolved == "damp":
+        along = np.linspace(0, n_total, fixed_step.ALONG_POSES + 1).round().astype(int)[1:]
+        fixed_step.check_step_along(cs, y[along, :3], rk4_step)
     return SimulationResult(cs, t_arr, xs, y, resid, wall, method, rk4_step)
 
 
