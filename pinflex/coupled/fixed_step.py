@@ -35,8 +35,8 @@ local rod modes (for the reference robot 874.3 Hz at home, 875.3 Hz at (0, 60, 0
 Nyquist rate, so its frequency need not be kept, only the step be stable: with
 ``rho h <= MAX_DAMPED_OMEGA_H`` = 2.5 (RK4's limit is ``2 sqrt 2`` = 2.83, a 13 %
 margin for the spectral radius to grow with pose) each such mode loses up to half its
-amplitude per step (``|R(2.5 i)|`` = 0.508, the least ``|R|`` on the imaginary axis),
-a numerical damping ratio of up to 0.27 -- deliberately, as the HHT-alpha and GSTIFF
+amplitude per step (``|R(i y)|^2 = 1 - y^6/72 + y^8/576``, least, 0.5, at ``y = sqrt 6``;
+0.508 at 2.5), a numerical damping ratio of up to 0.284 -- deliberately, as the HHT-alpha and GSTIFF
 integrators of multibody codes damp what their step does not resolve. The modes the
 output resolves keep ``omega h <= 0.6``. The spectral radius is checked again at poses
 the motion reaches (:func:`check_step_along`). For the flexible-arm rotary Delta at a
@@ -93,7 +93,7 @@ RK4_STABILITY_LIMIT = 2.0 * math.sqrt(2.0)
 
 MAX_DAMPED_OMEGA_H = 2.5
 """Largest ``rho h`` with ``unresolved="damp"``: stable with a 13 % margin to
-:data:`RK4_STABILITY_LIMIT`; there ``|R|`` = 0.508, a numerical damping ratio of 0.27."""
+:data:`RK4_STABILITY_LIMIT`; there ``|R|`` = 0.508, a numerical damping ratio of 0.271."""
 
 UNRESOLVED = {"keep": MAX_UNRESOLVED_OMEGA_H, "damp": MAX_DAMPED_OMEGA_H}
 """The ways of treating modes faster than the output resolves, and the largest ``rho h``
