@@ -114,6 +114,7 @@ def test_damped_free_vibration_keeps_the_resolved_frequency(move):
 
 
 def test_unresolved_refusals_and_cli(move, tmp_path, capsys):
+    """A bad ``unresolved``, or one with bdf, is a ConfigError; the CLI flag and its exit 2."""
     cs, op, _cmd = move
     with pytest.raises(ConfigError, match="unresolved"):
         simulate(cs, 0.001, op, method="rk4", unresolved="hide")
