@@ -30,8 +30,8 @@ Two integrators (``method``): IDAS on the index-1 DAE (error-controlled,
 for stiff robot files), and the fixed-step explicit RK4 of
 :mod:`pinflex.coupled.fixed_step` on the explicit ODE, its step set from the fastest
 mode of the linearization so that every mode the output resolves keeps its frequency
-to 0.1 % and faster ones stay stable, their error stated in that module (the
-real-time path once compiled).
+to 0.1 % and faster ones to 0.56 % (or, ``unresolved="damp"``, only stable), their
+error stated in that module (the real-time path once compiled).
 """
 
 from __future__ import annotations
