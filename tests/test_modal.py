@@ -11,12 +11,12 @@ import pytest
 import scipy.linalg
 import scipy.optimize
 
-from pinflex.flexible.beam import characteristic_roots
 from pinflex.delta.robot import Delta
+from pinflex.flexible.beam import characteristic_roots
 from pinflex.flexible.mechanism import FlexibleMechanism
 from pinflex.flexible.modal import MechanicalModes
-from pinflex.rigid.model import RobotModel
 from pinflex.params import parameters_from_dict
+from pinflex.rigid.model import RobotModel
 
 REPO = Path(__file__).resolve().parents[1]
 REFERENCE = Delta()
@@ -24,6 +24,7 @@ OFF = np.array([0.02, 0.01, -0.03])
 
 
 def test_reference_spectrum_structure():
+    """Reference spectrum: 3 rigid modes, 24 + 3 frequencies, bending near the lone rod's."""
     res = REFERENCE.modes(np.zeros(3))
     p = REFERENCE.params
     assert res.rigid_body_modes == 3  # sliders and rotors free: one per drive
@@ -44,6 +45,7 @@ def test_reference_spectrum_structure():
 
 
 def test_spectrum_is_invariant_under_the_threefold_rotation():
+    """Rotating the pose by 120 degrees about z leaves the spectrum unchanged to 1e-10."""
     c, s = math.cos(2 * math.pi / 3), math.sin(2 * math.pi / 3)
     rotated = np.array([c * OFF[0] - s * OFF[1], s * OFF[0] + c * OFF[1], OFF[2]])
     f1 = REFERENCE.modes(OFF).frequencies_hz
@@ -96,6 +98,7 @@ def test_home_pose_modes_have_the_multiplicities_of_the_symmetry():
 
 
 def test_stiff_rods_tend_to_the_rigid_model():
+    """Very stiff rods give the rigid model's modes to 1e-6 and push rod modes above 100 kHz."""
     rigid = Delta(parameters_from_dict({"rod": {"modes_per_plane": 0}})).modes(np.zeros(3))
     stiff = Delta(parameters_from_dict({"rod": {"youngs_modulus": 2e17}})).modes(np.zeros(3))
     assert rigid.rigid_body_modes == stiff.rigid_body_modes == 3
@@ -147,7 +150,10 @@ def _minimal_fd(delta: Delta, pose: np.ndarray) -> tuple[np.ndarray, np.ndarray]
 
     steps = np.concatenate([np.full(3, 1e-7), np.full(nf, 1e-8), np.full(3, 1e-5)])
     fd = np.column_stack(
-        [(accel(y0 + h * e) - accel(y0 - h * e)) / (2 * h) for h, e in zip(steps, np.eye(len(y0)))]
+        [
+            (accel(y0 + h * e) - accel(y0 - h * e)) / (2 * h)
+            for h, e in zip(steps, np.eye(len(y0)), strict=True)
+        ]
     )
     mass, stiff, _, jac = mm.matrices(eq)
     basis = scipy.linalg.null_space(jac)
@@ -159,6 +165,7 @@ def _minimal_fd(delta: Delta, pose: np.ndarray) -> tuple[np.ndarray, np.ndarray]
 
 @pytest.mark.parametrize("axial", ["rigid", "elastic"])
 def test_linearization_matches_central_differences_in_minimal_coordinates(axial):
+    """The linearized stiffness in minimal coordinates equals central differences to 1e-6."""
     delta = Delta(parameters_from_dict({"rod": {"axial": axial}}))
     fd, lin = _minimal_fd(delta, OFF)
     assert np.max(np.abs(fd - lin)) < 1e-6 * np.max(np.abs(lin))
@@ -178,9 +185,11 @@ FOUR_BAR_SPRING = """<?xml version="1.0"?>
   <joint name="crank" type="revolute"><parent link="ground"/><child link="crank"/>
     <axis xyz="0 1 0"/><limit effort="0" velocity="10" lower="-10" upper="10"/></joint>
   <joint name="coupler" type="revolute"><parent link="crank"/><child link="coupler"/>
-    <origin xyz="{a} 0 0"/><axis xyz="0 1 0"/><limit effort="0" velocity="10" lower="-10" upper="10"/></joint>
+    <origin xyz="{a} 0 0"/><axis xyz="0 1 0"/>
+    <limit effort="0" velocity="10" lower="-10" upper="10"/></joint>
   <joint name="rocker" type="revolute"><parent link="ground"/><child link="rocker"/>
-    <origin xyz="{d} 0 0"/><axis xyz="0 1 0"/><limit effort="0" velocity="10" lower="-10" upper="10"/></joint>
+    <origin xyz="{d} 0 0"/><axis xyz="0 1 0"/>
+    <limit effort="0" velocity="10" lower="-10" upper="10"/></joint>
   <pinflex:extension>
     <pinflex:loop_closure name="pin" link1="coupler" xyz1="{b} 0 0" link2="rocker" xyz2="{c} 0 0"/>
     <pinflex:spring name="diagonal" link1="crank" xyz1="{a} 0 0" link2="ground" xyz2="{d} 0 0"
@@ -260,7 +269,7 @@ def test_four_bar_with_diagonal_spring_against_closed_form():
 
 
 def _hinged_beam_roots(length: float, ei: float, rho_a: float, hinge_inertia: float, n: int):
-    """betaL of an Euler-Bernoulli beam on a free hinge carrying a rotary inertia at x = 0.
+    """Roots betaL of an Euler-Bernoulli beam on a free hinge carrying a rotary inertia at x = 0.
 
     w(0) = 0, EI w''(0) = -J omega^2 w'(0) ... written as det = 0 of the 4x4 system,
     free end at x = L (w'' = w''' = 0). J = 0 gives the pinned-free roots.
@@ -308,12 +317,14 @@ def test_clamped_free_link_on_a_revolute_joint():
     length, rho_a = 0.5, 7850.0 * 9.0e-5
     ei_y, ei_z = 2e11 * 6.75e-9, 2e11 * 6.75e-11
     to_hz = lambda bl, ei: bl**2 / length**2 * math.sqrt(ei / rho_a) / (2 * math.pi)  # noqa: E731
-    in_plane = [f for f, lab in zip(res.frequencies_hz, res.labels) if "plane 1" in lab]
-    out_plane = [f for f, lab in zip(res.frequencies_hz, res.labels) if "plane 2" in lab]
+    labelled = list(zip(res.frequencies_hz, res.labels, strict=True))
+    in_plane = [f for f, lab in labelled if "plane 1" in lab]
+    out_plane = [f for f, lab in labelled if "plane 2" in lab]
     flap = to_hz(characteristic_roots("clamped-free", 4), ei_y)
     assert np.max(np.abs(np.array(out_plane[:4]) / flap - 1)) < 1e-12
     hinge = _hinged_beam_roots(length, ei_z, rho_a, 7850.0 * length * 6.75e-11, 3)
-    assert _hinged_beam_roots(length, ei_z, rho_a, 0.0, 1)[0] == pytest.approx(3.926602312, abs=1e-9)
+    pinned_free = _hinged_beam_roots(length, ei_z, rho_a, 0.0, 1)[0]
+    assert pinned_free == pytest.approx(3.926602312, abs=1e-9)
     exact = to_hz(hinge, ei_z)
     errors = np.array(in_plane[:3]) / exact - 1
     assert np.all(errors > -1e-12)  # Ritz: from above
@@ -321,6 +332,7 @@ def test_clamped_free_link_on_a_revolute_joint():
 
 
 def test_count_limits_the_modes():
+    """A count of 5 returns five frequencies, labels and shapes."""
     res = REFERENCE.modes(OFF, count=5)
     assert len(res.frequencies_hz) == len(res.labels) == res.shapes.shape[1] == 5
 

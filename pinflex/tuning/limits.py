@@ -14,10 +14,12 @@ from pinflex._checks import at_least, in_range
 from pinflex.exceptions import ConfigError
 
 GAIN_NAMES = ("kpp", "kpv", "tiv")
-"""The tuned gains: k_pp [(rad/s)/m], k_pv [V/(rad/s)], T_iv [s]."""
+"""The tuned gains: k_pp [(rad/s)/m, or /rad on revolute actuators], k_pv [V/(rad/s)],
+T_iv [s]."""
 
 NOISE_QUANTUM_M = 1e-6
-"""Slider-measurement noise of the default noise-gain limit [m] (a 1 um encoder count)."""
+"""Position-measurement noise of the default noise-gain limit [m or rad, the actuators'
+unit] (a 1 um or 1 urad encoder count)."""
 
 NOISE_VOLTAGE_FRACTION = 0.01
 """Voltage that one :data:`NOISE_QUANTUM_M` may cause, as a fraction of the supply [-]."""
@@ -37,11 +39,12 @@ class TuningLimits:
             position loop's, every chain [-] (the usual cascade order; 0 lifts it).
         max_sensitivity: largest sensitivity peak ``max 1/|1 + L|`` of every loop [-]
             (2 = 6 dB, the classical robustness bound).
-        max_noise_gain: largest gain from slider-measurement noise to the armature
-            voltage at high frequency, ``k_pv k_pp`` [V/m]; None: 1 % of the supply
-            voltage per :data:`NOISE_QUANTUM_M` of noise.
-        step_m: the stated position step [m] that must not saturate the voltage: its
-            first-instant kick ``k_pv k_pp step`` is at most the supply voltage.
+        max_noise_gain: largest gain from position-measurement noise to the armature
+            voltage at high frequency, ``k_pv k_pp`` [V/m or V/rad]; None: 1 % of the
+            supply voltage per :data:`NOISE_QUANTUM_M` of noise.
+        step_m: the stated position step [m or rad, the actuators' unit] that must not
+            saturate the voltage: its first-instant kick ``k_pv k_pp step`` is at most
+            the supply voltage.
     """
 
     min_damping: float = 1e-4
