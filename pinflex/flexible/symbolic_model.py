@@ -129,22 +129,16 @@ class SymbolicMechanism:
             e, ed = eta[fl.eta], etad[fl.eta]
             mb, rhs = fl.body.dynamics(nu, e, ed, rot.T @ gravity)
             sl = slice(nv + fl.eta.start, nv + fl.eta.stop)
-            if carried:  # the frame moves with other links' modes too: (nu, etad_b) = B xd
-                own = ca.SX.zeros(fl.body.nf, self.nx)
-                for i in range(fl.body.nf):
-                    own[i, sl.start + i] = 1.0
-                frame_map = ca.vertcat(ca.jacobian(nu, xd), own)
-                mass += frame_map.T @ mb @ frame_map
-                bias += frame_map.T @ (mb[:, :6] @ drift_b - rhs)
-            else:
-                jac_b = ca.jacobian(nu, v)
-                m_rr, m_re, m_ee = mb[:6, :6], mb[:6, 6:], mb[6:, 6:]
-                mass[:nv, :nv] += jac_b.T @ m_rr @ jac_b
-                mass[:nv, sl] += jac_b.T @ m_re
-                mass[sl, :nv] += m_re.T @ jac_b
-                mass[sl, sl] += m_ee
-                bias[:nv] += jac_b.T @ (m_rr @ drift_b - rhs[:6])
-                bias[sl] += m_re.T @ drift_b - rhs[6:]
+            # nu = J_b xdr; carried, the frame moves with other links' modes too
+            jac_b = ca.jacobian(nu, xdr)
+            rows = slice(0, xdr.numel())
+            m_rr, m_re, m_ee = mb[:6, :6], mb[:6, 6:], mb[6:, 6:]
+            mass[rows, rows] += jac_b.T @ m_rr @ jac_b
+            mass[rows, sl] += jac_b.T @ m_re
+            mass[sl, rows] += m_re.T @ jac_b
+            mass[sl, sl] += m_ee
+            bias[rows] += jac_b.T @ (m_rr @ drift_b - rhs[:6])
+            bias[sl] += m_re.T @ drift_b - rhs[6:]
             kinetic += fl.body.kinetic_energy(nu, e, ed)
             potential += fl.body.potential_energy(rot, trans, e, gravity)
         self.mass, self.bias = mass, bias
