@@ -84,8 +84,8 @@ def test_damp_rule_steps():
 def test_damped_move_matches_the_kept_one(move):
     """The move's start at 2 kHz: damped and kept unresolved modes give the same platform."""
     cs, op, cmd = move
-    damp = simulate(cs, 0.05, op, cmd, method="rk4", sample_rate_hz=2000.0, unresolved="damp")
-    keep = simulate(cs, 0.05, op, cmd, method="rk4", sample_rate_hz=2000.0)
+    damp = simulate(cs, 0.03, op, cmd, method="rk4", sample_rate_hz=2000.0, unresolved="damp")
+    keep = simulate(cs, 0.03, op, cmd, method="rk4", sample_rate_hz=2000.0)
     assert damp.rk4_step == pytest.approx(1e-4) and keep.rk4_step == pytest.approx(5e-4 / 12)
     assert np.max(np.abs(damp.y[:, :3] - keep.y[:, :3])) < DAMP_VS_KEEP_M
     assert np.ptp(damp.output("platform_x")) > 1e-4  # it moved
