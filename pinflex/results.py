@@ -140,6 +140,16 @@ class SimulationFile:
         return str(self.data["method"][()]) if "method" in self.data else "bdf"
 
     @property
+    def rk4_unresolved(self) -> str:
+        """RK4's treatment of the modes above the output's Nyquist rate: ``keep`` or ``damp``.
+
+        Empty for ``bdf``; ``keep`` for an RK4 file written before the choice existed.
+        """
+        if "rk4_unresolved" in self.data:
+            return str(self.data["rk4_unresolved"][()])
+        return "keep" if self.method == "rk4" else ""
+
+    @property
     def flexible_links(self) -> list[str]:
         """The flexible links in the order of ``rod_midspan_deflection``.
 

@@ -15,6 +15,7 @@ from pinflex.coupled.system import CoupledSystem
 from pinflex.exceptions import ConfigError, SimulationError
 from pinflex.motion.trajectories import by_name
 from pinflex.params_rotary import RotaryDeltaParameters
+from pinflex.results import read_simulation
 from pinflex.rotary.robot import RotaryDelta
 
 HOME = np.array([0.0, 0.0, -0.55])
@@ -87,6 +88,7 @@ def test_damped_move_matches_the_kept_one(move):
     damp = simulate(cs, 0.03, op, cmd, method="rk4", sample_rate_hz=2000.0, unresolved="damp")
     keep = simulate(cs, 0.03, op, cmd, method="rk4", sample_rate_hz=2000.0)
     assert damp.rk4_step == pytest.approx(1e-4) and keep.rk4_step == pytest.approx(5e-4 / 12)
+    assert (damp.rk4_unresolved, keep.rk4_unresolved) == ("damp", "keep")
     assert np.max(np.abs(damp.y[:, :3] - keep.y[:, :3])) < DAMP_VS_KEEP_M
     assert np.ptp(damp.output("platform_x")) > 1e-4  # it moved
     assert np.max(damp.loop_residual) < 1e-9
@@ -127,6 +129,8 @@ def test_unresolved_refusals_and_cli(move, tmp_path, capsys):
                  str(out), "--method", "rk4", "--unresolved", "damp", "--json"]) == 0
     summary = json.loads(capsys.readouterr().out)
     assert summary["unresolved"] == "damp" and summary["method"] == "rk4"
+    saved = read_simulation(out)
+    assert saved.method == "rk4" and saved.rk4_unresolved == "damp"  # the file says so
     assert main(["simulate", "--trajectory", str(traj), "--out", str(out), "--method", "rk4",
                  "--unresolved", "drop"]) == 2
     assert "--unresolved" in capsys.readouterr().err

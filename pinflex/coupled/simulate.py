@@ -24,7 +24,9 @@ rotary Delta), ``motor_speed`` [rad/s],
 ``rod_midspan_deflection`` (n, n_links, 2) [m], ``loop_residual`` (n,) [m],
 ``config_toml`` (0-d str), ``coordinate_names`` (names of q then eta),
 ``state_names`` and ``x`` (n, n_states), ``real_time_factor`` (0-d), ``method``
-(0-d str: ``bdf`` or ``rk4``) and ``rk4_step`` (0-d [s], NaN for ``bdf``).
+(0-d str: ``bdf`` or ``rk4``), ``rk4_step`` (0-d [s], NaN for ``bdf``) and
+``rk4_unresolved`` (0-d str: ``keep`` or ``damp``, the treatment of the modes above the
+output's Nyquist rate, :mod:`pinflex.coupled.fixed_step`; empty for ``bdf``).
 
 Two integrators (``method``): IDAS on the index-1 DAE (error-controlled,
 for stiff robot files), and the fixed-step explicit RK4 of
@@ -126,6 +128,7 @@ class SimulationResult:
     wall_time: float  # [s]
     method: str = "bdf"
     rk4_step: float | None = None  # [s], the fixed step of method "rk4"
+    rk4_unresolved: str | None = None  # "keep" or "damp" (method "rk4")
 
     @property
     def real_time_factor(self) -> float:
@@ -218,6 +221,7 @@ class SimulationResult:
             real_time_factor=np.array(self.real_time_factor),
             method=np.array(self.method),
             rk4_step=np.array(np.nan if self.rk4_step is None else self.rk4_step),
+            rk4_unresolved=np.array(self.rk4_unresolved or ""),
         )
         arrays[f"{signal}s"] = block[signal]
         np.savez_compressed(buf, **arrays)
@@ -554,7 +558,8 @@ def simulate(
     if rk4_step is not None and unresolved == "damp":
         along = np.linspace(0, n_total, fixed_step.ALONG_POSES + 1).round().astype(int)[1:]
         fixed_step.check_step_along(cs, y[along, :3], rk4_step)
-    return SimulationResult(cs, t_arr, xs, y, resid, wall, method, rk4_step)
+    return SimulationResult(cs, t_arr, xs, y, resid, wall, method, rk4_step,
+                            unresolved if fixed else None)
 
 
 __all__ = [
