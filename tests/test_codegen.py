@@ -111,3 +111,56 @@ def test_errors_name_the_problem(tmp_path):
         servo_functions(p, controller=Series(VelocityPI(1.0, 0.1)))
     with pytest.raises(ConfigError, match="saturation = 'soft'"):
         servo_functions(p, saturation="soft")
+
+
+def test_codegen_on_a_urdf_robot_equals_its_kind(tmp_path, capsys):
+    """`pinflex codegen` on the rotary Delta's URDF (``[robot] urdf``) equals the kind's chain.
+
+    Its controller and drive equal the kind's at random inputs to 1e-15 (the constants
+    reach it through the extension alone, the file's override applied); its lumped loop
+    has the rotor alone (no lumped load); ``--actuator`` picks a chain, and an unknown
+    actuator exits 2 listing the actuators.
+    """
+    import numpy as np
+
+    from pinflex.params_rotary import RotaryDeltaParameters
+    from pinflex.robot_file import load_robot_file
+    from pinflex.robots import build_robot
+    from pinflex.servo.codegen import ChainServo
+    from pinflex.servo.drives import ServoDrive
+
+    kind = tmp_path / "rotary.toml"
+    kind.write_text('[robot]\nkind = "rotary_delta"\n[control]\nkpp = 3000.0\n')
+    assert cli_main.main(["urdf", "--config", str(kind), "--out",
+                          str(tmp_path / "rotary.urdf")]) == 0
+    generic = tmp_path / "generic.toml"
+    generic.write_text('[robot]\nurdf = "rotary.urdf"\n[control]\nkpv = 1.5\n')
+    capsys.readouterr()
+    assert cli_main.main(["codegen", "--config", str(generic), "--out", str(tmp_path / "c"),
+                          "--actuator", "drive_2", "--json"]) == 0
+    assert json.loads(capsys.readouterr().out)["functions"][0] == "pinflex_servo_controller"
+    header = (tmp_path / "c" / "pinflex_servo.h").read_text()
+    assert "kpp = 3000 (rad/s)/rad, kpv = 1.5 V/(rad/s)" in header
+
+    params = RotaryDeltaParameters().with_values(**{"control.kpp": 3000.0, "control.kpv": 1.5})
+    robot = build_robot(load_robot_file(generic))
+    assert robot.lumped_load_inertia is None
+    chain = ChainServo.of_actuator(robot.robot.actuated[1], robot.lumped_load_inertia)
+    assert chain.revolute and chain.member == "joint"
+    ours, theirs = servo_functions(chain), servo_functions(params)
+    rng = np.random.default_rng(7)
+    for k in range(2):  # controller and drive: the kind's, to round-off
+        args = [rng.normal(size=ours[k].size_in(i)) for i in range(ours[k].n_in())]
+        for a, b in zip(ours[k].call(args), theirs[k].call(args), strict=True):
+            np.testing.assert_allclose(np.asarray(a), np.asarray(b), rtol=1e-15, atol=0.0)
+    lumped = ServoDrive(chain.drive.drive, 0.0)  # the rotor alone
+    x = rng.normal(size=3)
+    out = ours[2](np.r_[x, 0.0], 0.0, 0.0)
+    voltage = float(out[3])
+    assert voltage != 0.0  # the cascade acts at a random state
+    expected = lumped.lumped_state_derivative(x, voltage).full().ravel()
+    np.testing.assert_allclose(out[0].full().ravel()[:3], expected, rtol=1e-14)
+    assert cli_main.main(["codegen", "--config", str(generic), "--out", str(tmp_path / "d"),
+                          "--actuator", "drive_9"]) == 2
+    assert "unknown actuator 'drive_9'; the actuators are drive_1, drive_2, drive_3" in (
+        capsys.readouterr().err)

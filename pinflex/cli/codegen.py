@@ -3,8 +3,9 @@
 from __future__ import annotations
 
 import argparse
+from typing import Any
 
-from pinflex.cli.common import add_config, add_json, check_outputs, delta_kind, emit
+from pinflex.cli.common import add_config, add_json, check_outputs, emit, parameters
 from pinflex.servo.names import DEFAULT_NAME
 
 
@@ -16,12 +17,17 @@ def register(subparsers: argparse._SubParsersAction) -> None:
             "Write NAME.c and NAME.h (CasADi code generation) with one chain's cascade "
             "controller, its drive with the gearbox spring, and the lumped no-mechanics "
             "closed loop, as continuous-time functions to embed in a real-time loop. The "
-            "header comment documents the arguments and units."
+            "header comment documents the arguments and units. Any robot: a Delta kind's "
+            "chains are equal; a URDF robot's chain is its first actuator or --actuator's, "
+            "with the robot file's [drive]/[control] overrides (a robot without a lumped "
+            "load has the rotor alone in the lumped loop)."
         ),
     )
     add_config(p)
     p.add_argument("--out", required=True, metavar="DIR", help="output directory")
     p.add_argument("--name", default=DEFAULT_NAME, help=f"base name (default {DEFAULT_NAME})")
+    p.add_argument("--actuator", metavar="NAME",
+                   help="the actuator whose chain to write (default: the first)")
     p.add_argument("--saturation", choices=("hard", "smooth"), default="hard",
                    help="voltage limit in the controller (default hard clip)")
     add_json(p)
@@ -33,9 +39,27 @@ def run(args: argparse.Namespace) -> int:
     from pinflex.servo.codegen import generate_servo_code, servo_functions
 
     check_outputs(args, {"--out": args.out}, directories=("--out",))
-    params = delta_kind(args, "codegen")
-    source, header = generate_servo_code(params, args.out, args.name, args.saturation)
-    names = [f.name() for f in servo_functions(params, args.saturation, args.name)]
+    chain = _chain(args)
+    source, header = generate_servo_code(chain, args.out, args.name, args.saturation)
+    names = [f.name() for f in servo_functions(chain, args.saturation, args.name)]
     emit(args, {"source": str(source), "header": str(header), "functions": names},
          f"wrote {source} and {header} ({', '.join(names)})")
     return 0
+
+
+def _chain(args: argparse.Namespace) -> Any:
+    """The robot file of a Delta kind (its chains are equal), else the named actuator's chain."""
+    from pinflex._checks import index_of
+    from pinflex.flexible.robot import robot_of
+    from pinflex.params import DeltaParameters
+    from pinflex.params_rotary import RotaryDeltaParameters
+    from pinflex.servo.codegen import ChainServo
+
+    params = parameters(args)
+    if isinstance(params, (DeltaParameters, RotaryDeltaParameters)) and args.actuator is None:
+        return params
+    robot = robot_of(params)
+    actuated = robot.robot.actuated
+    names = [a.actuator.name for a in actuated]
+    i = 0 if args.actuator is None else index_of(names, args.actuator, "actuator")
+    return ChainServo.of_actuator(actuated[i], robot.lumped_load_inertia)

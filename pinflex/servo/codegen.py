@@ -9,19 +9,68 @@ from __future__ import annotations
 
 import os
 import tempfile
+from dataclasses import dataclass
 from pathlib import Path
 
 import casadi as ca
 
 from pinflex.exceptions import ConfigError
 from pinflex.params_rotary import DeltaKind
-from pinflex.servo.control import Block, cascade_from_parameters
+from pinflex.rigid.model import ActuatedJoint
+from pinflex.servo.control import Block, cascade, cascade_from_parameters
 from pinflex.servo.drives import ServoDrive
 from pinflex.servo.names import DEFAULT_NAME
 
 
+@dataclass(frozen=True)
+class ChainServo:
+    """One chain's servo as the generated C holds it: drive, cascade gains, position unit.
+
+    Attributes:
+        drive: the drive with its gearbox spring and lumped load.
+        kpp: position gain [(rad/s)/m or (rad/s)/rad]; kpv [V s/rad]; tiv [s].
+        revolute: the actuator turns (positions in rad, torques in N m) or slides (m, N).
+        member: what it moves, for the header's comment (``slider``, ``arm``, ``joint``).
+    """
+
+    drive: ServoDrive
+    kpp: float
+    kpv: float
+    tiv: float
+    revolute: bool
+    member: str
+
+    @classmethod
+    def of_parameters(cls, params: DeltaKind) -> ChainServo:
+        """The chain of a Delta kind's robot file (every chain is equal)."""
+        c = params.control
+        revolute = not hasattr(params.drive, "transmission")
+        return cls(ServoDrive.from_parameters(params), c.kpp, c.kpv, c.tiv, revolute,
+                   "arm" if revolute else "slider")
+
+    @classmethod
+    def of_actuator(cls, act: ActuatedJoint, load_inertia: float | None) -> ChainServo:
+        """The chain of one actuator of any robot.
+
+        Its drive and gains come from the extension with the robot file's overrides
+        applied; ``load_inertia`` [kg m^2] None or 0: no lumped load (the rotor alone).
+        """
+        drive = ServoDrive.from_actuator(act.drive, load_inertia or 0.0, act.actuator.name)
+        revolute = act.kind == "revolute"
+        return cls(drive, act.parameter("kpp"), act.parameter("kpv"), act.parameter("tiv"),
+                   revolute, "joint" if revolute else "slider")
+
+    def controller(self, saturation: str) -> Block:
+        """The cascade with these gains, the voltage limited at the drive's supply."""
+        return cascade(self.kpp, self.kpv, self.tiv, self.drive.voltage_limit, saturation)
+
+
+def _chain(source: DeltaKind | ChainServo) -> ChainServo:
+    return source if isinstance(source, ChainServo) else ChainServo.of_parameters(source)
+
+
 def servo_functions(
-    params: DeltaKind,
+    params: DeltaKind | ChainServo,
     saturation: str = "hard",
     prefix: str = DEFAULT_NAME,
     controller: Block | None = None,
@@ -34,23 +83,32 @@ def servo_functions(
       the drive with its gearbox spring, coupled to a slider.
     - ``<prefix>_lumped(x[4], position_ref, load_torque) -> (xdot[4], motor_speed,
       slider_position, voltage)``: controller and drive on the lumped no-mechanics load,
-      ``x = (current, rotor_angle, rotor_speed, z)``.
+      ``x = (current, rotor_angle, rotor_speed, z)`` (the rotor alone for a robot
+      without a lumped load, :attr:`Robot.lumped_load_inertia
+      <pinflex.flexible.robot.Robot.lumped_load_inertia>` None).
 
     Args:
-        params: the robot (drive parameters and gains).
+        params: the robot file of a Delta kind, or one chain of any robot
+            (:meth:`ChainServo.of_actuator`).
         saturation: ``"hard"`` (clip at +-U_max) or ``"smooth"``.
         prefix: prefix of the Function (and C function) names.
         controller: a cascade to use instead of the robot file's (inputs
             ``position_ref, slider_position, motor_speed``, output ``voltage``).
     """
-    ctrl = controller if controller is not None else cascade_from_parameters(params, saturation)
+    if isinstance(params, ChainServo):
+        chain = params
+        ctrl = controller if controller is not None else chain.controller(saturation)
+        drive = chain.drive
+    else:  # the robot file's cascade, as the coupled system builds it
+        ctrl = controller if controller is not None else cascade_from_parameters(params,
+                                                                                 saturation)
+        drive = ServoDrive.from_parameters(params)
     expected = ("position_ref", "slider_position", "motor_speed")
     if tuple(ctrl.input_names) != expected or ctrl.output_names[:1] != ("voltage",):
         raise ConfigError(
             f"the controller for code generation must take {expected} and output 'voltage'; "
             f"it takes {ctrl.input_names} and outputs {ctrl.output_names}"
         )
-    drive = ServoDrive.from_parameters(params)
     nz = ctrl.n_states
     z = ca.SX.sym("z", nz)
     r, s, w = ca.SX.sym("position_ref"), ca.SX.sym("slider_position"), ca.SX.sym("motor_speed")
@@ -77,10 +135,10 @@ def servo_functions(
     return [f_ctrl, f_drive, f_lumped]
 
 
-def _readme(params: DeltaKind, saturation: str, name: str, nz: int) -> str:
-    d, c = params.drive, params.control
-    # a revolute drive (the rotary Delta) has no transmission: its positions are arm angles
-    unit, what = ("rad", "arm") if not hasattr(d, "transmission") else ("m", "slider")
+def _readme(chain: ChainServo, saturation: str, name: str, nz: int) -> str:
+    d, c = chain.drive.drive, chain
+    # a revolute drive has no transmission: its positions are angles
+    unit, what = ("rad" if chain.revolute else "m"), chain.member
     force = "N m" if unit == "rad" else "N"
     return f"""/*
  * {name}: servo drive and cascade controller of one pinflex chain (generated by pinflex).
@@ -111,12 +169,14 @@ def _readme(params: DeltaKind, saturation: str, name: str, nz: int) -> str:
 
 
 def generate_servo_code(
-    params: DeltaKind,
+    params: DeltaKind | ChainServo,
     out_dir: str | Path,
     name: str = DEFAULT_NAME,
     saturation: str = "hard",
 ) -> tuple[Path, Path]:
     """Write ``<name>.c`` and ``<name>.h`` into ``out_dir`` (created if missing).
+
+    ``params``: the robot file of a Delta kind, or one chain of any robot.
 
     Returns:
         The paths of the C source and the header.
@@ -135,7 +195,7 @@ def generate_servo_code(
         for f in funcs:
             gen.add(f)
         gen.generate(str(Path(tmp)) + os.sep)
-        readme = _readme(params, saturation, name, nz)
+        readme = _readme(_chain(params), saturation, name, nz)
         c_src = (Path(tmp) / f"{name}.c").read_text()
         h_src = readme + (Path(tmp) / f"{name}.h").read_text()
         paths = []
@@ -147,4 +207,4 @@ def generate_servo_code(
     return paths[0], paths[1]
 
 
-__all__ = ["DEFAULT_NAME", "generate_servo_code", "servo_functions"]
+__all__ = ["DEFAULT_NAME", "ChainServo", "generate_servo_code", "servo_functions"]
