@@ -1,0 +1,820 @@
+r"""Vibration-bounded minimum-time point-to-point moves (CasADi + IPOPT), checked on the robot.
+
+**The move** (:class:`PlannedTrajectory`) is a synchronous point-to-point move in
+actuator space: every actuator travels ``s(t) = s_0 + (s_1 - s_0) sigma(t)``
+with one path parameter whose jerk is piecewise constant on ``N`` equal
+intervals of ``h = T / N`` (``sigma(0) = 0``, ``sigma(T) = 1``, ``sigma' =
+sigma'' = 0`` at both ends), the end effector following by the forward
+kinematics (Newton on the robot's own inverse kinematics, to 1e-12 m). The end
+effector leaves the chord between the two poses by a little (reported as
+``path_deviation_m``); in exchange the chain commands that the servo receives
+(:func:`~pinflex.coupled.simulate.reference_function` of this trajectory, what
+:func:`~pinflex.motion.shaping.verify_move` feeds the nonlinear model) are
+*exactly* ``u_held + K_0 sigma + K_1 sigma'``, constant ``K_0``, ``K_1``: the
+command map that a straight Cartesian move would bend is linear here, with no
+approximation (tested to rounding).
+
+**The model the optimiser uses, and why.** The coupled linear model
+(:func:`~pinflex.coupled.linearization.coupled_linear_model`) at
+:data:`PATH_POSES` poses along the path (start, middle, end), each in its own
+modal coordinates, each driven by the same exact commands; for the residual
+vibration every one of them also with its oscillatory eigenvalues scaled by
+``1 - spread``, ``1`` and ``1 + spread`` (:data:`DEFAULT_SPREAD`). The plan must
+leave every one of these models below the residual bound, as a robust input
+shaper must hold over a frequency band: it cannot rely on the exact
+cancellation of one model's modes, which the pose-dependence of the modes and
+the model's error break (a plan on the start pose's model alone left 30x its
+bound on the nonlinear robot). Why not the nonlinear model in the optimiser:
+each of the ~10 fixed-time solves would become a nonconvex NLP over the
+~70-state trajectory, with thousands of variables instead of ``N``, well over
+the 30 s budget; with linear models and exact linear commands every fixed-time
+problem is a linear program in the ``N`` jerks (below), solved by IPOPT in a
+fraction of a second. What the linear models still miss (the inertia and
+Coriolis forces of the real motion, the modes between the sampled poses) is
+measured, not assumed: every plan is simulated on the nonlinear coupled model
+(compiled RK4, :func:`~pinflex.motion.shaping.verify_move`), and while a
+measured peak or the measured residual exceeds its limit, the planner tightens
+that limit in the optimiser by the measured excess and plans again (at most
+:data:`MAX_ROUNDS` rounds). The figures a :class:`PlannedMove` reports are the
+measured ones.
+
+**The fixed-time problem.** Augmented with the integrator chain of ``sigma`` and
+discretized exactly (zero-order hold on the jerk), every output of every path
+model at every knot -- armature voltages, currents, motor speeds, rod midspan
+bending -- is affine in the jerks; so is each oscillatory mode's amplitude at
+``T`` about the final equilibrium, ``a_k = w_k^T (x(T) - x_f)``. The residual
+vibration that :func:`~pinflex.motion.shaping.verify_move` measures (after the
+servo's settling ``t_s``) is bounded by ``sum_k 2 |C_y v_k| e^{Re(lambda_k)
+t_s} |a_k|`` (triangle inequality), and ``|a_k|`` by ``t_k / cos(pi/8)`` when
+the projections of ``a_k`` on four directions 45 degrees apart lie in
+``[-t_k, t_k]``: linear constraints. The problem minimises the largest of these
+residual bounds over the models, relative to the residual bound; the move is
+feasible at ``T`` when that is at most 1. The least feasible ``T`` is found by
+bisection to :data:`TIME_RTOL`.
+
+Limits (:class:`MotionLimits`): ``|armature voltage| <= U_max`` (the drive's
+``supply_voltage``), ``|current| <= max_current``, ``|motor speed| <=
+max_motor_speed`` (robot file ``[drive]``), the residual vibration bound [m] and
+the rod bending bound [m].
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+import time
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+
+import casadi as ca
+import numpy as np
+import scipy.sparse
+
+from pinflex._checks import finite_vector, in_range, one_of, positive, whole_number
+from pinflex.coupled.linearization import coupled_linear_model
+from pinflex.coupled.simulate import reference_function
+from pinflex.coupled.system import CoupledSystem
+from pinflex.exceptions import ConfigError, UnreachablePoseError
+from pinflex.motion.shaping import (
+    DEFAULT_WINDOW_S,
+    MIN_FREQUENCY_HZ,
+    MoveCheck,
+    _settle,
+    end_effector_rows,
+    verify_move,
+)
+from pinflex.motion.trajectories import Trajectory, Vectors
+
+log = logging.getLogger(__name__)
+
+DEFAULT_INTERVALS = 40
+"""Jerk intervals of a planned move."""
+
+PATH_POSES = (0.0, 0.5, 1.0)
+"""Path parameters of the poses whose linear models the optimiser uses."""
+
+DEFAULT_SPREAD = 0.05
+"""Relative spread of the oscillatory eigenvalues the residual bound must hold over [-]."""
+
+TIME_RTOL = 0.01
+"""Relative width of the final bisection bracket of the move time [-]."""
+
+MAX_ROUNDS = 5
+"""Plan-and-measure rounds (each tightens the limits the nonlinear simulation exceeded)."""
+
+TIGHTEN_MARGIN = 0.97
+"""A limit exceeded on the simulation by the factor ``m`` is planned again at
+``TIGHTEN_MARGIN / m`` of its last planned value (the residual: squared, it scales
+less than linearly with the plan's bound)."""
+
+PLAN_MARGIN = 0.9
+"""The first round plans to this fraction of the actuator limits: the drive's voltage
+clips at U_max on the simulation, and a clipped drive rings far beyond the model."""
+
+MAX_BRACKET_STEPS = 12
+"""Doublings allowed to find a feasible move time."""
+
+IPOPT_MAX_ITER = 3000
+"""Iterations allowed to IPOPT in one fixed-time solve."""
+
+SOLVERS = ("highs", "ipopt")
+"""CasADi solvers of the fixed-time linear program: HiGHS (simplex, the default) or
+IPOPT (interior point, through CasADi's ``nlpsol`` conic plugin; same optimum, about
+two orders of magnitude slower on these problems)."""
+
+SOLVER_OPTIONS: dict[str, tuple[dict, ...]] = {
+    "highs": tuple({"highs": {"output_flag": False, "presolve": "off", "time_limit": 10.0,
+                              **strategy}, "error_on_fail": False}
+                   for strategy in ({}, {"solver": "ipm"}, {"simplex_strategy": 4})),
+    "ipopt": ({"error_on_fail": False, "nlpsol": "ipopt", "nlpsol_options": {
+        "ipopt.print_level": 0, "print_time": False, "ipopt.sb": "yes",
+        "ipopt.max_iter": IPOPT_MAX_ITER, "ipopt.tol": 1e-9}},),
+}
+"""Options of each solver (quiet), tried in turn while a solve neither succeeds nor
+proves the problem infeasible (HiGHS: dual simplex, interior point, primal simplex)."""
+
+_PLUGIN = {"highs": "highs", "ipopt": "nlpsol"}
+
+PATH_CHECKS = 101
+"""Path parameters at which the actuator-space path is checked to stay assembled."""
+
+NEWTON_TOL_M = 1e-12
+"""Forward-kinematics Newton tolerance on the actuator positions [m or rad]."""
+
+WEIGHT_FLOOR = 1e-6
+"""Modes whose end-effector weight is below this fraction of the largest are left out [-]."""
+
+_OCTAGON = 1.0 / math.cos(math.pi / 8.0)
+_DIRECTIONS = np.exp(-1j * np.pi / 4.0 * np.arange(4))
+
+
+@dataclass(frozen=True)
+class MotionLimits:
+    """The limits of a planned move.
+
+    Attributes:
+        voltage_v: armature voltage bound U_max [V].
+        current_a: motor current bound [A].
+        motor_speed_rad_s: motor speed bound [rad/s].
+        residual_m: end-effector residual vibration bound after arrival [m].
+        rod_bending_m: rod midspan bending bound [m] (inf: none).
+    """
+
+    voltage_v: float
+    current_a: float
+    motor_speed_rad_s: float
+    residual_m: float
+    rod_bending_m: float = math.inf
+
+    def __post_init__(self) -> None:
+        for name in ("voltage_v", "current_a", "motor_speed_rad_s", "residual_m"):
+            value = getattr(self, name)
+            if not (isinstance(value, int | float) and math.isfinite(value) and value > 0.0):
+                raise ConfigError(f"{name} = {value!r}: must be finite and > 0 (a bound of zero "
+                                  "leaves no move)", key=name)
+        rod = self.rod_bending_m
+        if not (isinstance(rod, int | float) and not math.isnan(rod) and rod > 0.0):
+            raise ConfigError(f"rod_bending_m = {rod!r}: must be > 0 (inf: no bound)",
+                              key="rod_bending_m")
+
+    @classmethod
+    def from_robot(cls, cs: CoupledSystem, residual_m: float,
+                   rod_bending_m: float = math.inf) -> MotionLimits:
+        """The actuator limits of the robot file's ``[drive]``, with the two bounds [m]."""
+        d = cs.params.drive
+        return cls(d.supply_voltage, d.max_current, d.max_motor_speed, residual_m, rod_bending_m)
+
+    def value(self, key: str) -> float:
+        """The limit of one key of :data:`LIMIT_KEYS`."""
+        return float(getattr(self, key))
+
+
+LIMIT_KEYS = ("voltage_v", "current_a", "motor_speed_rad_s", "rod_bending_m")
+"""The limits checked at every knot, by their :class:`MotionLimits` field."""
+
+_OUTPUT_PREFIX = {"voltage_v": "armature_voltage_", "current_a": "motor_current_",
+                  "motor_speed_rad_s": "motor_speed_"}
+
+
+# ------------------------------------------------------------ actuator path
+class ActuatorPath:
+    """The synchronous actuator-space line between two poses, and its forward kinematics.
+
+    Args:
+        cs: the coupled system (its robot's inverse kinematics).
+        start, target: end-effector poses [m], distinct and reachable.
+
+    Raises:
+        ConfigError: the poses are equal, non-finite, or the robot does not have
+            three actuators for three end-effector coordinates.
+        UnreachablePoseError: a pose, or a pose on the path between them, is outside
+            the workspace.
+    """
+
+    def __init__(self, cs: CoupledSystem, start: Sequence[float], target: Sequence[float]) -> None:
+        self.robot = cs.robot
+        self.start = finite_vector("start", start, 3, "m")
+        self.target = finite_vector("target", target, 3, "m")
+        if not np.linalg.norm(self.target - self.start) > 0.0:
+            raise ConfigError(f"target = start = {self.start.tolist()} m: a move needs two "
+                              "distinct poses", key="target")
+        self.s0 = self._inverse(self.start, "start")
+        self.s1 = self._inverse(self.target, "target")
+        if self.s0.size != 3:
+            raise ConfigError(f"the robot has {self.s0.size} actuators: a planned move needs "
+                              "three, one per end-effector coordinate", key="robot")
+        self.delta = self.s1 - self.s0
+        sigma = np.linspace(0.0, 1.0, PATH_CHECKS)
+        chord = self.start + sigma[:, None] * (self.target - self.start)
+        poses = self.poses(sigma)
+        self.deviation = float(np.max(np.linalg.norm(poses - chord, axis=1)))
+
+    def _inverse(self, pose: np.ndarray, name: str) -> np.ndarray:
+        try:
+            return np.asarray(self.robot.actuator_motion(pose[None], np.zeros((1, 3)),
+                                                         np.zeros((1, 3)))[0][0], dtype=float)
+        except UnreachablePoseError as exc:
+            raise UnreachablePoseError(f"{name} pose {pose.tolist()} m is outside the "
+                                       f"workspace: {exc}") from exc
+
+    def _jacobians(self, pose: np.ndarray) -> np.ndarray:
+        """d actuators / d pose at the poses (n, 3) -> (n, 3, 3)."""
+        n = pose.shape[0]
+        rep = np.repeat(pose, 3, axis=0)
+        unit = np.tile(np.eye(3), (n, 1))
+        rates = self.robot.actuator_motion(rep, unit, np.zeros_like(unit))[1]
+        return rates.reshape(n, 3, 3).transpose(0, 2, 1)
+
+    def poses(self, sigma: np.ndarray) -> np.ndarray:
+        """End-effector poses (n, 3) [m] where the actuators are at ``s0 + delta sigma``."""
+        sigma = np.asarray(sigma, dtype=float).reshape(-1)
+        goal = self.s0 + sigma[:, None] * self.delta
+        pose = self.start + sigma[:, None] * (self.target - self.start)
+        zero = np.zeros_like(pose)
+        for _ in range(30):
+            try:
+                err = self.robot.actuator_motion(pose, zero, zero)[0] - goal
+            except UnreachablePoseError as exc:
+                raise UnreachablePoseError(
+                    f"the actuator-space move from {self.start.tolist()} to "
+                    f"{self.target.tolist()} m leaves the workspace: {exc}") from exc
+            if np.max(np.abs(err)) <= NEWTON_TOL_M:
+                return pose
+            pose = pose - np.linalg.solve(self._jacobians(pose), err[..., None])[..., 0]
+        raise UnreachablePoseError(
+            f"the actuator-space move from {self.start.tolist()} to {self.target.tolist()} m "
+            "passes a singular configuration (its forward kinematics does not converge)")
+
+    def motion(self, sigma: np.ndarray, rate: np.ndarray, accel: np.ndarray) -> Vectors:
+        """End-effector pose, velocity, acceleration (n, 3) for the path parameter's motion."""
+        pose = self.poses(sigma)
+        jac = self._jacobians(pose)
+        sd = rate[:, None] * self.delta
+        vel = np.linalg.solve(jac, sd[..., None])[..., 0]
+        bias = self.robot.actuator_motion(pose, vel, np.zeros_like(vel))[2]
+        acc = np.linalg.solve(jac, (accel[:, None] * self.delta - bias)[..., None])[..., 0]
+        return pose, vel, acc
+
+
+def _knots(jerks: np.ndarray, h: float) -> np.ndarray:
+    """sigma, sigma', sigma'' at the knots (n + 1, 3) of a piecewise-constant jerk."""
+    knots = np.zeros((jerks.size + 1, 3))
+    for k, j in enumerate(jerks):
+        s, v, a = knots[k]
+        knots[k + 1] = (s + v * h + a * h * h / 2 + j * h**3 / 6, v + a * h + j * h * h / 2,
+                        a + j * h)
+    return knots
+
+
+class PlannedTrajectory(Trajectory):
+    """The actuator-space move of :class:`ActuatorPath` with a piecewise-constant jerk.
+
+    Args:
+        path: the actuator-space line.
+        duration: move time T [s].
+        jerks: sigma''' on each of the equal intervals [1/s^3].
+    """
+
+    def __init__(self, path: ActuatorPath, duration: float, jerks: Sequence[float]) -> None:
+        self.actuator_path = path
+        self._duration = positive("duration", duration)
+        self.jerks = np.asarray(jerks, dtype=float).reshape(-1)
+        self._h = self._duration / self.jerks.size
+        self._knots = _knots(self.jerks, self._h)
+
+    @property
+    def duration(self) -> float:
+        """The move time [s]."""
+        return self._duration
+
+    @property
+    def breakpoints(self) -> np.ndarray:
+        """The knots of the jerk intervals [s]."""
+        return self._h * np.arange(self.jerks.size + 1)
+
+    def path(self, t: np.ndarray) -> Vectors:
+        """sigma, sigma', sigma'' at the times t [s] (held at the ends)."""
+        t = np.atleast_1d(np.asarray(t, dtype=float))
+        tc = np.clip(t, 0.0, self._duration)
+        k = np.minimum((tc / self._h).astype(int), self.jerks.size - 1)
+        u = tc - k * self._h
+        s0, v0, a0 = self._knots[k].T
+        j = self.jerks[k]
+        s = s0 + v0 * u + a0 * u * u / 2 + j * u**3 / 6
+        v = v0 + a0 * u + j * u * u / 2
+        a = a0 + j * u
+        end, before = t >= self._duration, t <= 0.0
+        s = np.where(end, 1.0, np.where(before, 0.0, s))
+        rest = end | before
+        return s, np.where(rest, 0.0, v), np.where(rest, 0.0, a)
+
+    def _evaluate(self, t: np.ndarray) -> Vectors:
+        return self.actuator_path.motion(*self.path(t))
+
+
+class _Held(Trajectory):
+    """The end-effector motion at one path parameter and rate (a probe of the command map)."""
+
+    def __init__(self, path: ActuatorPath, sigma: float, rate: float) -> None:
+        self.actuator_path, self.sigma, self.rate = path, sigma, rate
+
+    @property
+    def duration(self) -> float:
+        return 1.0
+
+    def _evaluate(self, t: np.ndarray) -> Vectors:
+        n = t.size
+        return self.actuator_path.motion(np.full(n, self.sigma), np.full(n, self.rate),
+                                         np.zeros(n))
+
+
+def command_map(cs: CoupledSystem, path: ActuatorPath) -> tuple[np.ndarray, np.ndarray]:
+    """``(K_0, K_1)``: the commands of a planned move are ``u_held + K_0 sigma + K_1 sigma'``.
+
+    Read from :func:`~pinflex.coupled.simulate.reference_function` itself (the
+    commands the simulation receives) at ``(sigma, sigma') = (0, 0), (1, 0), (0, 1)``.
+    """
+    op = cs.operating_point(path.start)
+    t = np.array([0.5])
+
+    def probe(sigma: float, rate: float) -> np.ndarray:
+        return reference_function(cs, op, _Held(path, sigma, rate))(t)[0][0]
+
+    base = probe(0.0, 0.0)
+    return probe(1.0, 0.0) - base, probe(0.0, 1.0) - base
+
+
+# ------------------------------------------------------------------ models
+@dataclass
+class _PathModel:
+    """One linear model along the path in modal form, driven by the move's exact commands.
+
+    ``x = V xi``, ``xi_k' = lambda_k xi_k + f0_k sigma + f1_k sigma'`` with
+    ``(f0, f1) = W B (K_0, K_1)``; outputs ``y = Re(C V xi) + D K_0 sigma + D K_1 sigma'``.
+    """
+
+    lam: np.ndarray  # every eigenvalue (m,)
+    forcing: np.ndarray  # (m, 2)
+    outputs: dict[str, tuple[np.ndarray, np.ndarray]]  # key -> (C V (rows, m), D K (rows, 2))
+    residual: np.ndarray  # indices of the modes the residual counts
+    weight: np.ndarray  # their end-effector metres of measured residual per unit amplitude
+    settle: float  # [s]
+
+
+def _tail_factor(rate: np.ndarray, window: float) -> np.ndarray:
+    """Half range of ``e^{rate tau}`` less its least-squares quadratic over ``[0, window]``.
+
+    What :func:`~pinflex.motion.shaping.window_measures` counts as vibration of a real
+    pole's decay that starts in the window at 1 (the quadratic takes the rest) [-].
+    """
+    tau = np.linspace(0.0, window, 401)
+    basis = np.stack([np.ones_like(tau), tau, tau * tau], axis=1)
+    out = np.empty(rate.size)
+    for i, r in enumerate(np.asarray(rate, dtype=float)):
+        curve = np.exp(r * tau)
+        rest = curve - basis @ np.linalg.lstsq(basis, curve, rcond=None)[0]
+        out[i] = 0.5 * (rest.max() - rest.min())
+    return out
+
+
+def _output_rows(names: Sequence[str], key: str) -> list[int]:
+    """Rows of the outputs a limit key bounds."""
+    if key in _OUTPUT_PREFIX:
+        return [i for i, name in enumerate(names) if name.startswith(_OUTPUT_PREFIX[key])]
+    return [i for i, name in enumerate(names) if ".midspan_" in name]
+
+
+def _path_model(cs: CoupledSystem, pose: np.ndarray, k0: np.ndarray, k1: np.ndarray,
+                window: float) -> _PathModel:
+    op = cs.operating_point(pose)
+    model = coupled_linear_model(cs, op=op)
+    n_cmd = k0.size
+    a, b, c, d = model.A, model.B[:, :n_cmd], model.C, model.D[:, :n_cmd]
+    lam, right = np.linalg.eig(a)
+    left = np.linalg.inv(right)
+    forcing = np.stack([left @ b @ k0, left @ b @ k1], axis=1)
+    names = list(model.output_names)
+    outputs = {}
+    for key in LIMIT_KEYS:
+        rows = _output_rows(names, key)
+        if rows:
+            outputs[key] = (c[rows] @ right, np.stack([d[rows] @ k0, d[rows] @ k1], axis=1))
+    settle = _settle(model)
+    # oscillatory pairs (one of each) and the servo's real poles; integrators and drifts
+    # below MIN_FREQUENCY_HZ only shift the end pose, which the measure ignores
+    fast = np.abs(lam) > 2.0 * math.pi * MIN_FREQUENCY_HZ
+    real = np.abs(lam.imag) <= 1e-9 * np.abs(lam)
+    modes = np.flatnonzero(fast & ((lam.imag > 0.0) | real))
+    shape = np.linalg.norm(c[end_effector_rows(model)] @ right[:, modes], axis=0)
+    weight = np.where(real[modes], shape * _tail_factor(lam[modes].real, window), 2.0 * shape)
+    # a mode's share of the residual: its weight times how hard the commands drive it
+    share = weight * np.exp(lam[modes].real * settle) * np.abs(forcing[modes]).sum(axis=1)
+    keep = share >= WEIGHT_FLOOR * share.max()
+    return _PathModel(lam, forcing, outputs, modes[keep], weight[keep], settle)
+
+
+def _phi(z: np.ndarray) -> np.ndarray:
+    """``phi_1..phi_4(z)`` (4, m), ``phi_k(z) = sum_i z^i / (i + k)!``, stable for every z."""
+    z = np.asarray(z, dtype=complex)
+    out = np.empty((4, z.size), dtype=complex)
+    small = np.abs(z) < 0.5
+    zs = z[small]
+    for k in range(1, 5):
+        term = np.full(zs.shape, 1.0 / math.factorial(k), dtype=complex)
+        total = term.copy()
+        for i in range(1, 18):
+            term = term * zs / (i + k)
+            total += term
+        out[k - 1, small] = total
+    zl = z[~small]
+    prev = np.exp(zl)
+    for k in range(1, 5):
+        prev = (prev - 1.0 / math.factorial(k - 1)) / zl
+        out[k - 1, ~small] = prev
+    return out
+
+
+def _mode_step(lam: np.ndarray, forcing: np.ndarray, h: float) -> tuple[np.ndarray, np.ndarray]:
+    """Exact transition (m, 4, 4) and jerk input (m, 4) over h of ``[xi, sigma, sigma', sigma'']``."""
+    m = lam.size
+    p1, p2, p3, p4 = _phi(lam * h)
+    f0, f1 = forcing[:, 0], forcing[:, 1]
+    phi = np.zeros((m, 4, 4), dtype=complex)
+    phi[:, 0, 0] = np.exp(lam * h)
+    phi[:, 0, 1] = f0 * h * p1
+    phi[:, 0, 2] = f0 * h**2 * p2 + f1 * h * p1
+    phi[:, 0, 3] = f0 * h**3 * p3 + f1 * h**2 * p2
+    phi[:, 1, 1] = phi[:, 2, 2] = phi[:, 3, 3] = 1.0
+    phi[:, 1, 2] = phi[:, 2, 3] = h
+    phi[:, 1, 3] = h * h / 2.0
+    gam = np.empty((m, 4), dtype=complex)
+    gam[:, 0] = f0 * h**4 * p4 + f1 * h**3 * p3
+    gam[:, 1], gam[:, 2], gam[:, 3] = h**3 / 6.0, h * h / 2.0, h
+    return phi, gam
+
+
+def _mode_maps(lam: np.ndarray, forcing: np.ndarray, h: float, n: int,
+               midpoints: bool = True) -> tuple[np.ndarray, np.ndarray | None]:
+    """Maps from the n jerks to the modal states: at the knots (n + 1, m, 4, n) and the
+    interval midpoints (n, m, 4, n): ``z_k = sum_{j<k} Phi^(k-1-j) Gamma u_j``."""
+    phi, gam = _mode_step(lam, forcing, h)
+    m = lam.size
+    powers = np.empty((n, m, 4), dtype=complex)
+    powers[0] = gam
+    for k in range(1, n):
+        powers[k] = np.einsum("mij,mj->mi", phi, powers[k - 1])
+    knots = np.zeros((n + 1, m, 4, n), dtype=complex)
+    for k in range(1, n + 1):
+        knots[k, :, :, :k] = np.moveaxis(powers[k - 1::-1], 0, -1)
+    if not midpoints:
+        return knots, None
+    ph, gh = _mode_step(lam, forcing, 0.5 * h)
+    mids = np.einsum("mij,kmjn->kmin", ph, knots[:-1])
+    mids[np.arange(n), :, :, np.arange(n)] += gh
+    return knots, mids
+
+
+def _final_amplitudes(lam: np.ndarray, forcing: np.ndarray, h: float,
+                      n: int) -> np.ndarray:
+    """The modal amplitudes about the final rest per unit jerk at T (m, n) (``xi(T) + f0/lam``
+    less its constant part, which :meth:`MovePlanner._residual_terms` adds)."""
+    phi, gam = _mode_step(lam, forcing, h)
+    out = np.empty((lam.size, n), dtype=complex)
+    vec = gam
+    for k in range(n - 1, -1, -1):  # jerk k acts through Phi^(n-1-k)
+        out[:, k] = vec[:, 0]
+        vec = np.einsum("mij,mj->mi", phi, vec)
+    return out
+
+
+# ------------------------------------------------------------------ results
+@dataclass(frozen=True)
+class PlannedMove:
+    """A planned move, measured on the nonlinear model.
+
+    Attributes:
+        trajectory: the move.
+        duration: its time [s].
+        check: the nonlinear simulation's figures (:class:`~pinflex.motion.shaping.MoveCheck`).
+        met: whether every measured figure is within its limit.
+        predicted: the optimiser's peaks over its models at the knots of the last
+            round [same units as the limits], and ``residual_m`` (its bound) [m].
+        planned_limits: the limits the last round planned to (tightened from the
+            robot's where the simulation exceeded them).
+        rounds: plan-and-measure rounds.
+        solves: IPOPT solves in all.
+        seconds: wall time [s].
+        path_deviation_m: largest distance of the end effector from the chord [m].
+    """
+
+    trajectory: PlannedTrajectory
+    duration: float
+    check: MoveCheck
+    met: bool
+    predicted: dict[str, float]
+    planned_limits: dict[str, float]
+    rounds: int
+    solves: int
+    seconds: float
+    path_deviation_m: float
+    history: list[dict[str, float]] = field(default_factory=list)
+
+    def measured(self) -> dict[str, float]:
+        """The simulation's figures by limit key [V, A, rad/s, m, m]."""
+        c = self.check
+        return {"voltage_v": c.peak_voltage, "current_a": c.peak_current,
+                "motor_speed_rad_s": c.peak_motor_speed, "rod_bending_m": c.peak_rod_deflection,
+                "residual_m": c.residual_vibration}
+
+
+# ------------------------------------------------------------------ planner
+class MovePlanner:
+    """The minimum-time move problem between two poses on one robot.
+
+    Args:
+        cs: the coupled system (its servo's commands are what the move drives).
+        start, target: end poses [m] (distinct, reachable).
+        limits: the motion limits.
+        intervals: jerk intervals N, 4..400.
+        spread: relative eigenvalue spread of the residual's robustness, in [0, 0.5).
+        window: residual measuring window of the verification [s].
+        solver: one of :data:`SOLVERS`.
+
+    Raises:
+        ConfigError, UnreachablePoseError: bad poses or arguments (one sentence each).
+    """
+
+    def __init__(self, cs: CoupledSystem, start: Sequence[float], target: Sequence[float],
+                 limits: MotionLimits, intervals: int = DEFAULT_INTERVALS,
+                 spread: float = DEFAULT_SPREAD, window: float = DEFAULT_WINDOW_S,
+                 solver: str = "highs") -> None:
+        if not isinstance(limits, MotionLimits):
+            raise ConfigError(f"limits = {limits!r}: must be MotionLimits", key="limits")
+        self.cs, self.limits = cs, limits
+        self.intervals = whole_number("intervals", intervals, minimum=4, maximum=400)
+        self.spread = in_range("spread", spread, 0.0, 0.5, open_high=True)
+        self.window = positive("window", window)
+        self.solver = one_of("solver", solver, SOLVERS)
+        if cs.loop == "open":
+            raise ConfigError("loop = 'open': a planned move drives the servo's references; "
+                              "use the position or velocity loop", key="loop")
+        self.path = ActuatorPath(cs, start, target)
+        self.k0, self.k1 = command_map(cs, self.path)
+        poses = self.path.poses(np.asarray(PATH_POSES))
+        self.models = [_path_model(cs, p, self.k0, self.k1, self.window) for p in poses]
+        self.held = {}
+        names = list(cs.output_names)
+        op = cs.operating_point(self.path.start)
+        y0 = np.asarray(cs.outputs(op.x, op.u), dtype=float).ravel()
+        for key in LIMIT_KEYS:
+            self.held[key] = y0[_output_rows(names, key)]
+        self.settle = max(m.settle for m in self.models)
+        self.solves = 0
+
+    # --------------------------------------------------------------- one T
+    def _output_maps(self, model: _PathModel, duration: float
+                     ) -> tuple[dict[str, np.ndarray], np.ndarray]:
+        """Per limit key the outputs' deviation at the knots 1..N and the midpoints, per
+        unit of the scaled jerk ``q = j T^3`` (2N, rows, N); and sigma, sigma', sigma'' at T
+        per unit q (3, N)."""
+        n = self.intervals
+        unit = duration**-3
+        knots, mids = _mode_maps(model.lam, model.forcing, duration / n, n)
+        assert mids is not None
+        states = np.concatenate([knots[1:], mids]) * unit  # (2n, m, 4, n)
+        sigma, rate = states[:, 0, 1, :].real, states[:, 0, 2, :].real
+        out = {}
+        for key, (cv, dk) in model.outputs.items():
+            out[key] = (np.einsum("rm,kmn->krn", cv, states[:, :, 0, :]).real
+                        + dk[None, :, 0:1] * sigma[:, None, :] + dk[None, :, 1:2] * rate[:, None, :])
+        return out, knots[n, 0, 1:, :].real * unit
+
+    def _constraints(self, duration: float, planned: dict[str, float]
+                     ) -> tuple[list[np.ndarray], list[np.ndarray], list[np.ndarray]]:
+        """Output rows at knots and midpoints (dense in the N scaled jerks), their bounds."""
+        n = self.intervals
+        rows, lo, hi = [], [], []
+        end = np.zeros((3, n))
+        for model in self.models:
+            maps, end = self._output_maps(model, duration)
+            for key, m in maps.items():
+                lim = planned.get(key, math.inf)
+                if not math.isfinite(lim):
+                    continue
+                base = np.tile(self.held[key], 2 * n) / lim
+                rows.append(m.reshape(-1, n) / lim)
+                lo.append(-1.0 - base)
+                hi.append(1.0 - base)
+        rows.append(end)  # sigma, sigma', sigma'' at T
+        lo.append(np.array([1.0, 0.0, 0.0]))
+        hi.append(np.array([1.0, 0.0, 0.0]))
+        return rows, lo, hi
+
+    def _residual_terms(self, duration: float, bound: float
+                        ) -> list[tuple[np.ndarray, np.ndarray, np.ndarray]]:
+        """Per model variant: mode amplitudes per scaled jerk (m, N), offsets (m,), weights (m,)
+        (end-effector residual per unit amplitude, over the bound)."""
+        n, h = self.intervals, duration / self.intervals
+        unit = duration**-3
+        scales = (1.0,) if self.spread == 0.0 else (1.0 - self.spread, 1.0, 1.0 + self.spread)
+        out = []
+        for model in self.models:
+            idx = model.residual
+            for c in scales:
+                lam = model.lam[idx] * c
+                amp = _final_amplitudes(lam, model.forcing[idx], h, n) * unit
+                offset = model.forcing[idx, 0] / lam
+                weight = model.weight * np.exp(lam.real * self.settle) * _OCTAGON / bound
+                out.append((amp, offset, weight))
+        return out
+
+    def _solve(self, duration: float, planned: dict[str, float],
+               bound: float) -> tuple[bool, np.ndarray, float]:
+        """A move of this time within the planned limits whose every model leaves a
+        residual within ``bound`` (the least mean residual over the models).
+
+        Returns whether one exists, its jerks [1/s^3] and its largest model residual
+        relative to ``bound``.
+        """
+        n = self.intervals
+        rows, lo, hi = self._constraints(duration, planned)
+        terms = self._residual_terms(duration, bound)
+        n_t = sum(t[0].shape[0] for t in terms)
+        n_x = n + n_t  # scaled jerks, mode bounds t_k
+        blocks = [scipy.sparse.hstack([scipy.sparse.csr_matrix(np.vstack(rows)),
+                                       scipy.sparse.csr_matrix((sum(r.shape[0] for r in rows),
+                                                                n_t))])]
+        cost = np.zeros(n_x)
+        lbg, ubg = [np.concatenate(lo)], [np.concatenate(hi)]
+        col = n
+        for amp, offset, weight in terms:
+            # t_k: mode k's share of the residual relative to the bound (well scaled,
+            # unlike the modal amplitudes, whose scale is the eigenvectors')
+            m = amp.shape[0]
+            eye = scipy.sparse.identity(m, format="csr")
+            for d in _DIRECTIONS:
+                proj = weight[:, None] * (d * amp).real
+                off = weight * (d * offset).real
+                for sign in (-1.0, 1.0):
+                    # proj q + off + sign t in [0, inf) (sign +1) or (-inf, 0] (sign -1)
+                    blocks.append(scipy.sparse.hstack([
+                        scipy.sparse.csr_matrix(proj), scipy.sparse.csr_matrix((m, col - n)),
+                        sign * eye, scipy.sparse.csr_matrix((m, n_x - col - m))]))
+                    lbg.append(-off if sign > 0 else np.full(m, -np.inf))
+                    ubg.append(np.full(m, np.inf) if sign > 0 else -off)
+            # sum_k t_k <= 1: this model's residual within the bound
+            row = np.zeros(n_x)
+            row[col:col + m] = 1.0
+            cost += row / len(terms)
+            blocks.append(scipy.sparse.csr_matrix(row))
+            lbg.append(np.array([-np.inf]))
+            ubg.append(np.array([1.0]))
+            col += m
+        g_mat = scipy.sparse.vstack(blocks).tocsr()
+        # each row scaled to a largest coefficient of 1 (the modal rows span decades)
+        scale = 1.0 / np.maximum(abs(g_mat).max(axis=1).toarray().ravel(), 1e-300)
+        g_mat = (scipy.sparse.diags(scale) @ g_mat).tocsc()
+        lba, uba = np.concatenate(lbg) * scale, np.concatenate(ubg) * scale
+        a_sp = ca.Sparsity(g_mat.shape[0], g_mat.shape[1], g_mat.indptr.tolist(),
+                           g_mat.indices.tolist())
+        lbx = np.full(n_x, -np.inf)
+        lbx[n:] = 0.0
+        for options in SOLVER_OPTIONS[self.solver]:
+            solver = ca.conic("plan", _PLUGIN[self.solver],
+                              {"a": a_sp, "h": ca.Sparsity(n_x, n_x)}, options)
+            res = solver(g=cost, a=ca.DM(a_sp, g_mat.data), lbx=lbx, ubx=np.full(n_x, np.inf),
+                         lba=lba, uba=uba)
+            self.solves += 1
+            stats = solver.stats()
+            if stats["success"] or "nfeasible" in str(stats.get("return_status")):
+                break  # solved, or proven infeasible; otherwise the next strategy
+        sol = np.array(res["x"]).ravel()
+        ok = bool(stats["success"])
+        worst, col = 0.0, n
+        for _, _, weight in terms:
+            worst = max(worst, float(np.sum(sol[col:col + weight.size])))
+            col += weight.size
+        log.debug("T %.4g s: %s, residual %.3g of the bound", duration,
+                  stats.get("return_status"), worst)
+        return ok and worst <= 1.0 + 1e-6, sol[:n] * duration**-3, worst
+
+    def predicted_peaks(self, duration: float, jerks: np.ndarray) -> dict[str, float]:
+        """The largest absolute output over the models at the knots and midpoints, per key."""
+        q = np.asarray(jerks, dtype=float) * duration**3
+        out: dict[str, float] = {}
+        for model in self.models:
+            for key, m in self._output_maps(model, duration)[0].items():
+                peak = float(np.max(np.abs(m @ q + self.held[key])))
+                out[key] = max(out.get(key, 0.0), peak)
+        return out
+
+    def _least_time(self, planned: dict[str, float], bound: float,
+                    guess: float) -> tuple[float, np.ndarray]:
+        """Bisection for the least feasible move time from ``guess`` [s]."""
+        lo, hi, best = 0.0, guess, None
+        for _ in range(MAX_BRACKET_STEPS):
+            ok, jerks, _ = self._solve(hi, planned, bound)
+            if ok:
+                best = (hi, jerks)
+                break
+            lo, hi = hi, 2.0 * hi
+        if best is None:
+            raise ConfigError(
+                f"no move from {self.path.start.tolist()} to {self.path.target.tolist()} m "
+                f"within {hi / 2.0:.3g} s meets the limits: the residual bound "
+                f"{self.limits.residual_m:g} m, U_max {self.limits.voltage_v:g} V, current "
+                f"{self.limits.current_a:g} A or motor speed "
+                f"{self.limits.motor_speed_rad_s:g} rad/s is too tight for it", key="limits")
+        if lo == 0.0:
+            lo = 0.5 * hi
+            while True:
+                ok, jerks, _ = self._solve(lo, planned, bound)
+                if not ok:
+                    break
+                best, hi, lo = (lo, jerks), lo, 0.5 * lo
+        while hi - lo > TIME_RTOL * hi:
+            mid = 0.5 * (lo + hi)
+            ok, jerks, _ = self._solve(mid, planned, bound)
+            if ok:
+                best, hi = (mid, jerks), mid
+            else:
+                lo = mid
+        return best
+
+    def plan(self, guess: float | None = None) -> PlannedMove:
+        """Plan, measure on the nonlinear model, tighten what it exceeded, and plan again.
+
+        Args:
+            guess: a first move time to try [s] (default 0.1 s).
+
+        Raises:
+            ConfigError: no feasible time within :data:`MAX_BRACKET_STEPS` doublings
+                (the limits make the move impossible).
+        """
+        start = time.perf_counter()
+        planned = {key: self.limits.value(key) * (PLAN_MARGIN if key in _OUTPUT_PREFIX else 1.0)
+                   for key in LIMIT_KEYS}
+        bound = self.limits.residual_m
+        duration = positive("guess", guess) if guess is not None else 0.1
+        history: list[dict[str, float]] = []
+        for rounds in range(1, MAX_ROUNDS + 1):
+            duration, jerks = self._least_time(planned, bound, duration)
+            traj = PlannedTrajectory(self.path, duration, jerks)
+            check = verify_move(self.cs, traj, window=self.window)[0]
+            move = PlannedMove(traj, duration, check, False,
+                               {**self.predicted_peaks(duration, jerks), "residual_m": bound},
+                               {**planned, "residual_m": bound}, rounds, self.solves,
+                               time.perf_counter() - start, self.path.deviation, history)
+            measured = move.measured()
+            history.append({"duration_s": duration, **measured})
+            excess = {key: measured[key] / self.limits.value(key)
+                      for key in (*LIMIT_KEYS, "residual_m") if math.isfinite(measured[key])}
+            log.info("round %d: %.4g s, measured/limit %s", rounds, duration,
+                     {k: round(v, 3) for k, v in excess.items()})
+            if max(excess.values()) <= 1.0:
+                return _with(move, met=True)
+            for key, ratio in excess.items():
+                if ratio > 1.0:
+                    if key == "residual_m":
+                        bound *= TIGHTEN_MARGIN / ratio
+                    else:
+                        planned[key] *= TIGHTEN_MARGIN / ratio
+        return move
+
+
+def _with(move: PlannedMove, met: bool) -> PlannedMove:
+    return PlannedMove(move.trajectory, move.duration, move.check, met, move.predicted,
+                       move.planned_limits, move.rounds, move.solves, move.seconds,
+                       move.path_deviation_m, move.history)
+
+
+def plan_move(cs: CoupledSystem, start: Sequence[float], target: Sequence[float],
+              limits: MotionLimits, intervals: int = DEFAULT_INTERVALS,
+              spread: float = DEFAULT_SPREAD, guess: float | None = None) -> PlannedMove:
+    """The minimum-time move within the limits, measured on the nonlinear model."""
+    return MovePlanner(cs, start, target, limits, intervals, spread).plan(guess)
+
+
+__all__ = ["DEFAULT_INTERVALS", "DEFAULT_SPREAD", "LIMIT_KEYS", "PATH_POSES", "ActuatorPath",
+           "MotionLimits", "MovePlanner", "PlannedMove", "PlannedTrajectory", "command_map",
+           "plan_move"]
