@@ -49,6 +49,9 @@ _EXPORTS: dict[str, str] = {
     "load_robot_file": "pinflex.robot_file",
     "build_robot": "pinflex.robots",
     "load_robot": "pinflex.robots",
+    "MotionLimits": "pinflex.motion.planning",
+    "PlannedMove": "pinflex.motion.planning",
+    "plan_move": "pinflex.motion.planning",
 }
 """Public name -> the module that defines it (tests/test_api.py imports every one)."""
 
@@ -84,6 +87,7 @@ if TYPE_CHECKING:  # the same names, eagerly, for type checkers and IDEs
     from pinflex.flexible.mechanism import FlexibleMechanism
     from pinflex.flexible.modal import MechanicalModes, ModalResult
     from pinflex.linear.model import LinearModel, linearize
+    from pinflex.motion.planning import MotionLimits, PlannedMove, plan_move
     from pinflex.params import DeltaParameters, load_parameters, parameters_from_dict
     from pinflex.params_rotary import RotaryDeltaParameters
     from pinflex.rigid.model import RobotModel

@@ -62,6 +62,8 @@ COMMANDS: dict[str, Command] = {
     "tune": Command("tune", "tune k_pp, k_pv, T_iv for bandwidth within damping, peak and "
                     "margin limits"),
     "shape": Command("shape", "input shaper for a move (designed and verified)"),
+    "plan": Command("plan", "least-time move within the drive limits and a residual-vibration "
+                    "bound (planned and verified)"),
 }
 """Every command, in the order of ``--help``: the :mod:`pinflex.cli` module that
 registers it and its one-line help."""

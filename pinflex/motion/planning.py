@@ -111,6 +111,9 @@ PLAN_MARGIN = 0.9
 """The first round plans to this fraction of the actuator limits: the drive's voltage
 clips at U_max on the simulation, and a clipped drive rings far beyond the model."""
 
+SCURVE_SCAN = 10
+"""S-curve times scanned by :func:`shortest_scurve` before its bisection."""
+
 MAX_BRACKET_STEPS = 12
 """Doublings allowed to find a feasible move time."""
 
@@ -180,8 +183,15 @@ class MotionLimits:
     @classmethod
     def from_robot(cls, cs: CoupledSystem, residual_m: float,
                    rod_bending_m: float = math.inf) -> MotionLimits:
-        """The actuator limits of the robot file's ``[drive]``, with the two bounds [m]."""
-        d = cs.params.drive
+        """The actuator limits of the robot file's ``[drive]``, with the two bounds [m].
+
+        Raises:
+            ConfigError: the robot has no ``[drive]`` section with the limits.
+        """
+        d = getattr(cs.params, "drive", None)
+        if d is None:
+            raise ConfigError("the robot file has no [drive] supply_voltage, max_current and "
+                              "max_motor_speed: a planned move needs them", key="drive")
         return cls(d.supply_voltage, d.max_current, d.max_motor_speed, residual_m, rod_bending_m)
 
     def value(self, key: str) -> float:
@@ -238,7 +248,7 @@ class ActuatorPath:
                                        f"workspace: {exc}") from exc
 
     def _jacobians(self, pose: np.ndarray) -> np.ndarray:
-        """d actuators / d pose at the poses (n, 3) -> (n, 3, 3)."""
+        """D actuators / d pose at the poses (n, 3) -> (n, 3, 3)."""
         n = pose.shape[0]
         rep = np.repeat(pose, 3, axis=0)
         unit = np.tile(np.eye(3), (n, 1))
@@ -295,7 +305,8 @@ class PlannedTrajectory(Trajectory):
         jerks: sigma''' on each of the equal intervals [1/s^3].
     """
 
-    def __init__(self, path: ActuatorPath, duration: float, jerks: Sequence[float]) -> None:
+    def __init__(self, path: ActuatorPath, duration: float,
+                 jerks: Sequence[float] | np.ndarray) -> None:
         self.actuator_path = path
         self._duration = positive("duration", duration)
         self.jerks = np.asarray(jerks, dtype=float).reshape(-1)
@@ -455,7 +466,7 @@ def _phi(z: np.ndarray) -> np.ndarray:
 
 
 def _mode_step(lam: np.ndarray, forcing: np.ndarray, h: float) -> tuple[np.ndarray, np.ndarray]:
-    """Exact transition (m, 4, 4) and jerk input (m, 4) over h of ``[xi, sigma, sigma', sigma'']``."""
+    """Exact transition (m, 4, 4) and jerk input (m, 4) over h of ``[xi, s, s', s'']``."""
     m = lam.size
     p1, p2, p3, p4 = _phi(lam * h)
     f0, f1 = forcing[:, 0], forcing[:, 1]
@@ -475,8 +486,10 @@ def _mode_step(lam: np.ndarray, forcing: np.ndarray, h: float) -> tuple[np.ndarr
 
 def _mode_maps(lam: np.ndarray, forcing: np.ndarray, h: float, n: int,
                midpoints: bool = True) -> tuple[np.ndarray, np.ndarray | None]:
-    """Maps from the n jerks to the modal states: at the knots (n + 1, m, 4, n) and the
-    interval midpoints (n, m, 4, n): ``z_k = sum_{j<k} Phi^(k-1-j) Gamma u_j``."""
+    """Maps from the n jerks to the modal states at the knots and the interval midpoints.
+
+    Shapes (n + 1, m, 4, n) and (n, m, 4, n): ``z_k = sum_{j<k} Phi^(k-1-j) Gamma u_j``.
+    """
     phi, gam = _mode_step(lam, forcing, h)
     m = lam.size
     powers = np.empty((n, m, 4), dtype=complex)
@@ -496,8 +509,11 @@ def _mode_maps(lam: np.ndarray, forcing: np.ndarray, h: float, n: int,
 
 def _final_amplitudes(lam: np.ndarray, forcing: np.ndarray, h: float,
                       n: int) -> np.ndarray:
-    """The modal amplitudes about the final rest per unit jerk at T (m, n) (``xi(T) + f0/lam``
-    less its constant part, which :meth:`MovePlanner._residual_terms` adds)."""
+    """The modal amplitudes about the final rest at T per unit jerk (m, n).
+
+    That is ``xi(T) + f0/lam`` less its constant part ``f0/lam``, which
+    :meth:`MovePlanner._residual_terms` adds.
+    """
     phi, gam = _mode_step(lam, forcing, h)
     out = np.empty((lam.size, n), dtype=complex)
     vec = gam
@@ -594,9 +610,12 @@ class MovePlanner:
     # --------------------------------------------------------------- one T
     def _output_maps(self, model: _PathModel, duration: float
                      ) -> tuple[dict[str, np.ndarray], np.ndarray]:
-        """Per limit key the outputs' deviation at the knots 1..N and the midpoints, per
+        """The output maps of one model for a move time.
+
+        Per limit key the outputs' deviation at the knots 1..N and the midpoints, per
         unit of the scaled jerk ``q = j T^3`` (2N, rows, N); and sigma, sigma', sigma'' at T
-        per unit q (3, N)."""
+        per unit q (3, N).
+        """
         n = self.intervals
         unit = duration**-3
         knots, mids = _mode_maps(model.lam, model.forcing, duration / n, n)
@@ -606,7 +625,8 @@ class MovePlanner:
         out = {}
         for key, (cv, dk) in model.outputs.items():
             out[key] = (np.einsum("rm,kmn->krn", cv, states[:, :, 0, :]).real
-                        + dk[None, :, 0:1] * sigma[:, None, :] + dk[None, :, 1:2] * rate[:, None, :])
+                        + dk[None, :, 0:1] * sigma[:, None, :]
+                        + dk[None, :, 1:2] * rate[:, None, :])
         return out, knots[n, 0, 1:, :].real * unit
 
     def _constraints(self, duration: float, planned: dict[str, float]
@@ -632,8 +652,10 @@ class MovePlanner:
 
     def _residual_terms(self, duration: float, bound: float
                         ) -> list[tuple[np.ndarray, np.ndarray, np.ndarray]]:
-        """Per model variant: mode amplitudes per scaled jerk (m, N), offsets (m,), weights (m,)
-        (end-effector residual per unit amplitude, over the bound)."""
+        """Per model variant: mode amplitudes per scaled jerk (m, N), offsets (m,), weights (m,).
+
+        A weight is the end-effector residual per unit amplitude, over the bound.
+        """
         n, h = self.intervals, duration / self.intervals
         unit = duration**-3
         scales = (1.0,) if self.spread == 0.0 else (1.0 - self.spread, 1.0, 1.0 + self.spread)
@@ -650,8 +672,10 @@ class MovePlanner:
 
     def _solve(self, duration: float, planned: dict[str, float],
                bound: float) -> tuple[bool, np.ndarray, float]:
-        """A move of this time within the planned limits whose every model leaves a
-        residual within ``bound`` (the least mean residual over the models).
+        """A move of this time within the planned limits and the residual bound.
+
+        Every model must leave a residual within ``bound``; of those moves the one with
+        the least mean residual over the models.
 
         Returns whether one exists, its jerks [1/s^3] and its largest model residual
         relative to ``bound``.
@@ -815,6 +839,58 @@ def plan_move(cs: CoupledSystem, start: Sequence[float], target: Sequence[float]
     return MovePlanner(cs, start, target, limits, intervals, spread).plan(guess)
 
 
+def shortest_scurve(cs: CoupledSystem, start: Sequence[float] | np.ndarray,
+                    target: Sequence[float] | np.ndarray,
+                    residual_m: float, t_min: float = 0.02, t_max: float = 1.0,
+                    window: float = DEFAULT_WINDOW_S, scan: int = SCURVE_SCAN,
+                    rtol: float = TIME_RTOL) -> dict[str, float]:
+    """The shortest straight S-curve whose measured residual is at most ``residual_m`` [m].
+
+    The residual of an S-curve is not monotone in its time (its spectrum has nulls),
+    so ``scan`` times spaced geometrically over ``[t_min, t_max]`` are simulated on the
+    nonlinear model (:func:`~pinflex.motion.shaping.verify_move`) and the first
+    bracket is bisected to ``rtol``.
+
+    Returns:
+        ``duration_s`` (NaN when none up to ``t_max``), ``residual_m``,
+        ``peak_current_a``, ``peak_voltage_v``, ``peak_motor_speed_rad_s`` of it, and
+        ``searched_up_to_s``.
+    """
+    from pinflex.motion.trajectories import PointToPoint
+
+    positive("residual_m", residual_m)
+    whole_number("scan", scan, minimum=2)
+    if not 0.0 < t_min < t_max:
+        raise ConfigError(f"t_min = {t_min!r}, t_max = {t_max!r}: need 0 < t_min < t_max [s]",
+                          key="t_min")
+
+    def measure(duration: float) -> MoveCheck:
+        return verify_move(cs, PointToPoint(start, target, duration, "scurve"), window)[0]
+
+    found, lo = None, 0.0
+    for duration in np.geomspace(t_min, t_max, scan):
+        check = measure(float(duration))
+        if check.residual_vibration <= residual_m:
+            found = (float(duration), check)
+            break
+        lo = float(duration)
+    if found is None:
+        return {"duration_s": math.nan, "residual_m": math.nan, "peak_current_a": math.nan,
+                "peak_voltage_v": math.nan, "peak_motor_speed_rad_s": math.nan,
+                "searched_up_to_s": t_max}
+    hi, best = found
+    while lo > 0.0 and hi - lo > rtol * hi:
+        mid = 0.5 * (lo + hi)
+        check = measure(mid)
+        if check.residual_vibration <= residual_m:
+            hi, best = mid, check
+        else:
+            lo = mid
+    return {"duration_s": hi, "residual_m": best.residual_vibration,
+            "peak_current_a": best.peak_current, "peak_voltage_v": best.peak_voltage,
+            "peak_motor_speed_rad_s": best.peak_motor_speed, "searched_up_to_s": t_max}
+
+
 __all__ = ["DEFAULT_INTERVALS", "DEFAULT_SPREAD", "LIMIT_KEYS", "PATH_POSES", "ActuatorPath",
            "MotionLimits", "MovePlanner", "PlannedMove", "PlannedTrajectory", "command_map",
-           "plan_move"]
+           "plan_move", "shortest_scurve"]
