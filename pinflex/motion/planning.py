@@ -604,8 +604,20 @@ class MovePlanner:
         y0 = np.asarray(cs.outputs(op.x, op.u), dtype=float).ravel()
         for key in LIMIT_KEYS:
             self.held[key] = y0[_output_rows(names, key)]
+        self._check_holding()
         self.settle = max(m.settle for m in self.models)
         self.solves = 0
+
+    def _check_holding(self) -> None:
+        """Refuse limits that the robot at rest at the start pose already exceeds."""
+        for key in LIMIT_KEYS:
+            held = self.held[key]
+            limit = self.limits.value(key)
+            if held.size and float(np.max(np.abs(held))) >= limit:
+                raise ConfigError(
+                    f"{key} = {limit:g}: the robot at rest at the start pose "
+                    f"{self.path.start.tolist()} m already needs {np.max(np.abs(held)):.4g} "
+                    "(the holding value), so no move fits within it", key=key)
 
     # --------------------------------------------------------------- one T
     def _output_maps(self, model: _PathModel, duration: float
@@ -752,10 +764,21 @@ class MovePlanner:
                 out[key] = max(out.get(key, 0.0), peak)
         return out
 
-    def _least_time(self, planned: dict[str, float], bound: float,
-                    guess: float) -> tuple[float, np.ndarray]:
-        """Bisection for the least feasible move time from ``guess`` [s]."""
-        lo, hi, best = 0.0, guess, None
+    def _least_time(self, planned: dict[str, float], bound: float, guess: float,
+                    infeasible: float = 0.0) -> tuple[float, np.ndarray, float]:
+        """Bisection for the least feasible move time [s].
+
+        Args:
+            planned: the actuator limits of the optimiser, by :data:`LIMIT_KEYS`.
+            bound: the residual bound of the optimiser [m].
+            guess: the first time to try [s].
+            infeasible: a time known to be infeasible [s] (0: none); the limits of a
+                later round are only ever tighter, so a round's bracket carries over.
+
+        Returns:
+            The time, its jerks and the largest time found infeasible.
+        """
+        lo, hi, best = infeasible, max(guess, infeasible), None
         for _ in range(MAX_BRACKET_STEPS):
             ok, jerks, _ = self._solve(hi, planned, bound)
             if ok:
@@ -783,7 +806,7 @@ class MovePlanner:
                 best, hi = (mid, jerks), mid
             else:
                 lo = mid
-        return best
+        return best[0], best[1], lo
 
     def plan(self, guess: float | None = None) -> PlannedMove:
         """Plan, measure on the nonlinear model, tighten what it exceeded, and plan again.
@@ -801,8 +824,9 @@ class MovePlanner:
         bound = self.limits.residual_m
         duration = positive("guess", guess) if guess is not None else 0.1
         history: list[dict[str, float]] = []
+        infeasible = 0.0
         for rounds in range(1, MAX_ROUNDS + 1):
-            duration, jerks = self._least_time(planned, bound, duration)
+            duration, jerks, infeasible = self._least_time(planned, bound, duration, infeasible)
             traj = PlannedTrajectory(self.path, duration, jerks)
             check = verify_move(self.cs, traj, window=self.window)[0]
             move = PlannedMove(traj, duration, check, False,
