@@ -2,11 +2,9 @@
 
 from __future__ import annotations
 
-from functools import cache
-
 import numpy as np
 import pytest
-import scipy.linalg
+from elastic_modes import assert_exact_matches_differences, elastic_modes, exact_sensitivity
 
 from pinflex.calibration.fit import (
     TUBE_AT_FIXED_MASS,
@@ -15,10 +13,22 @@ from pinflex.calibration.fit import (
     sensitivity_methods,
     with_parameters,
 )
-from pinflex.delta.robot import Delta
 from pinflex.exceptions import ConfigError
 from pinflex.params import DeltaParameters
-from pinflex.calibration.sensitivity import DRIVE_KEYS, EXACT_KEYS, ExactSensitivity
+
+DRIVE_KEYS = ("drive.gear_stiffness", "drive.gear_ratio", "drive.transmission",
+              "drive.rotor_inertia")
+"""The gearbox/rotor keys: they enter only the gearbox/rotor entries of the matrices."""
+
+UNSEEN_KEYS = ("drive.winding_inductance", "drive.winding_resistance", "drive.supply_voltage",
+               "drive.torque_constant", "drive.friction", "drive.max_current",
+               "drive.max_motor_speed", "rod.damping_ratio", "control.kpp", "control.kpv",
+               "control.tiv")
+"""Keys outside the undamped mechanical subsystem."""
+
+EXACT_KEYS = DRIVE_KEYS + ("rod.youngs_modulus", TUBE_AT_FIXED_MASS, "platform.mass",
+                           "slider.mass") + UNSEEN_KEYS
+"""The linear Delta's keys with exact sensitivities (found on its robot model)."""
 
 BASE = with_parameters(DeltaParameters(), {TUBE_AT_FIXED_MASS: 5.15e-3})
 """A tube rod (off the solid-rod bound, so that differences in D are central)."""
@@ -59,27 +69,13 @@ largest derivative: the fallback's O(h^2) truncation at RELATIVE_STEP = 1e-4 is 
 matrices are nearly linear in these keys (measured <= 2e-10)."""
 
 
-@cache
-def _model(params: DeltaParameters, pose: tuple[float, ...]):
-    """Delta, equilibrium, w^2 [rad^2/s^2] and full-space shapes of the elastic modes."""
-    delta = Delta(params)
-    eq = delta.equilibrium(np.asarray(pose))
-    mass, stiff, _, jac = delta.mechanical_modes.matrices(eq)
-    basis = scipy.linalg.null_space(jac)
-    lam, vec = scipy.linalg.eigh(basis.T @ stiff @ basis, basis.T @ mass @ basis)
-    elastic = lam > (2.0 * np.pi) ** 2
-    return delta, eq, lam[elastic], (basis @ vec)[:, elastic]
+_model = elastic_modes
+_exact = exact_sensitivity
 
 
 def _perturbed(params: DeltaParameters, key: str, sign: float, pose: tuple[float, ...]):
     x = parameter_value(params, key)
     return _model(with_parameters(params, {key: x + sign * STEP * x}), pose)
-
-
-@cache
-def _exact(params: DeltaParameters, pose: tuple[float, ...]) -> ExactSensitivity:
-    delta, eq, _, _ = _model(params, pose)
-    return ExactSensitivity(delta, eq)
 
 
 CASES = (
@@ -102,18 +98,7 @@ def _case_id(case) -> str:
 @pytest.mark.parametrize("case", CASES, ids=_case_id)
 def test_exact_frequency_sensitivities_match_differences_of_the_frequencies(case):
     """Exact d f / d p of every elastic mode against differences of rebuilt robots."""
-    params, pose, key = case
-    _, _, lam, shapes = _model(params, pose)
-    x = parameter_value(params, key)
-    exact = _exact(params, pose).eigenvalue_derivatives(shapes, lam, [key])[:, 0]
-    lam_p = _perturbed(params, key, 1.0, pose)[2]
-    lam_m = _perturbed(params, key, -1.0, pose)[2]
-    fd = (np.sqrt(lam_p) - np.sqrt(lam_m)) / (2.0 * STEP * x)  # d omega / dp
-    exact_ln = exact * x / (2.0 * lam)  # d ln omega / d ln p = d ln f / d ln p
-    fd_ln = fd * x / np.sqrt(lam)
-    scale = np.max(np.abs(exact_ln))
-    assert scale > 1e-5  # the key moves the modes
-    assert np.max(np.abs(exact_ln - fd_ln)) < FREQUENCY_TOLERANCE * scale
+    assert_exact_matches_differences(*case, STEP, FREQUENCY_TOLERANCE)
 
 
 @pytest.mark.parametrize("case", SHIFT_CASES, ids=_case_id)
@@ -179,19 +164,24 @@ def test_exact_and_matrix_difference_paths_agree():
 
 def test_methods_and_errors():
     """Which keys are exact; partials of another key are a ConfigError naming it."""
-    methods = sensitivity_methods([*EXACT_KEYS, "geometry.rod_spacing", "rod.mass"])
+    from pinflex.calibration.keys import float_keys
+
+    keys = [*float_keys(BASE), TUBE_AT_FIXED_MASS]
+    methods = sensitivity_methods(BASE, keys)
     assert {k for k, m in methods.items() if m == "exact"} == set(EXACT_KEYS)
     assert methods["geometry.rod_spacing"] == "central differences"
-    assert set(sensitivity_methods(EXACT_KEYS, exact=False).values()) == {"central differences"}
+    assert set(sensitivity_methods(BASE, EXACT_KEYS, exact=False).values()) == {
+        "central differences"}
     with pytest.raises(ConfigError, match="geometry.rod_spacing"):
         _exact(BASE, HOME).partials("geometry.rod_spacing")
 
 
 def test_keys_outside_the_mechanical_subsystem_do_not_move_its_modes():
-    """UNSEEN_KEYS: a 20 % change leaves the mechanical matrices (hence every mode) unchanged,
-    and their exact sensitivities are zero."""
+    """UNSEEN_KEYS: a 20 % change leaves every mechanical mode unchanged; exact zeros.
+
+    (The mechanical matrices do not depend on them, so the modes are bit-identical.)
+    """
     from pinflex.calibration.fit import platform_z_modes
-    from pinflex.calibration.sensitivity import UNSEEN_KEYS
 
     f0 = platform_z_modes(BASE, OFF_CENTRE).frequencies_hz
     for key in UNSEEN_KEYS:
