@@ -7,7 +7,8 @@ import math
 import sys
 
 from pinflex.cli.common import add_config, add_json, emit, parameters
-from pinflex.servo.loops import LOOPS
+from pinflex.motion.plan_defaults import DEFAULT_INTERVALS, DEFAULT_SPREAD, SOLVERS
+from pinflex.servo.names import LOOPS
 
 HELP = """\
 Plan the least-time point-to-point move between two end-effector poses within the
@@ -42,8 +43,6 @@ history, scurve (with --compare).
 
 def register(subparsers: argparse._SubParsersAction) -> None:
     """Add the ``plan`` command."""
-    from pinflex.motion.planning import DEFAULT_INTERVALS, DEFAULT_SPREAD, SOLVERS
-
     p = subparsers.add_parser("plan", description=HELP,
                               formatter_class=argparse.RawDescriptionHelpFormatter)
     add_config(p)

@@ -75,6 +75,7 @@ from pinflex.coupled.linearization import coupled_linear_model
 from pinflex.coupled.simulate import reference_function
 from pinflex.coupled.system import CoupledSystem
 from pinflex.exceptions import ConfigError, UnreachablePoseError
+from pinflex.motion.plan_defaults import DEFAULT_INTERVALS, DEFAULT_SPREAD, SOLVERS
 from pinflex.motion.shaping import (
     DEFAULT_WINDOW_S,
     MIN_FREQUENCY_HZ,
@@ -87,14 +88,8 @@ from pinflex.motion.trajectories import Trajectory, Vectors
 
 log = logging.getLogger(__name__)
 
-DEFAULT_INTERVALS = 40
-"""Jerk intervals of a planned move."""
-
 PATH_POSES = (0.0, 0.5, 1.0)
 """Path parameters of the poses whose linear models the optimiser uses."""
-
-DEFAULT_SPREAD = 0.05
-"""Relative spread of the oscillatory eigenvalues the residual bound must hold over [-]."""
 
 TIME_RTOL = 0.01
 """Relative width of the final bisection bracket of the move time [-]."""
@@ -119,11 +114,6 @@ MAX_BRACKET_STEPS = 12
 
 IPOPT_MAX_ITER = 3000
 """Iterations allowed to IPOPT in one fixed-time solve."""
-
-SOLVERS = ("highs", "ipopt")
-"""CasADi solvers of the fixed-time linear program: HiGHS (simplex, the default) or
-IPOPT (interior point, through CasADi's ``nlpsol`` conic plugin; same optimum, about
-two orders of magnitude slower on these problems)."""
 
 SOLVER_OPTIONS: dict[str, tuple[dict, ...]] = {
     "highs": tuple({"highs": {"output_flag": False, "presolve": "off", "time_limit": 10.0,
