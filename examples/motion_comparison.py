@@ -1,4 +1,4 @@
-"""S-curve against input-shaped moves on the printer-like Delta: time, residual vibration, current.
+"""S-curve, input-shaped and planned moves on the printer-like Delta: time, residual, current.
 
 For a short and a long move at the centre and at the edge of the volume, each
 with the pinflex shaper designed for it (the modes its direction excites along
@@ -10,16 +10,17 @@ it and over the volume, ``pinflex.motion.shaping``):
 * move time at equal residual vibration: the shortest S-curve whose residual
   (linear model, bisection) is no larger than the shaped move's, against the
   shaped move's total time;
-* peak motor current of each (nonlinear simulation).
+* peak motor current of each (nonlinear simulation);
+* the planned move (``pinflex.motion.planning``) to the shaped move's measured
+  residual as its bound: its least time and its peak current, both measured on the
+  nonlinear simulation.
 
 The moves stay within the drive's 24 V: a 113 mm move at the edge in 0.2 s would
 saturate it (peak voltage = U_max), and the saturated drive rings 20x more than
 the linear model predicts, shaped or not.
 
-The planned (optimal-control) move of issue 15 is not part of this comparison.
-
-Run: ``python examples/motion_comparison.py`` (about a minute; the first run
-compiles the simulation, then it is cached).
+Run: ``python examples/motion_comparison.py`` (a few minutes: every planned move is
+tens of seconds; the first run compiles the simulation, then it is cached).
 """
 
 from __future__ import annotations
@@ -29,6 +30,7 @@ from pathlib import Path
 import numpy as np
 
 from pinflex.coupled.system import CoupledSystem
+from pinflex.motion.planning import MotionLimits, plan_move
 from pinflex.motion.shaping import ShapedTrajectory, linear_residuals, shape_move, verify_move
 from pinflex.motion.trajectories import PointToPoint
 from pinflex.params import load_parameters
@@ -76,7 +78,8 @@ def main() -> None:
                                                     [-0.1, 0.0]])).points()[1]
     print(f"{'move':16s}{'shaper':>10s}{'delay [ms]':>11s}{'T [ms]':>8s}{'S-curve [um]':>14s}"
           f"{'shaped, same T [um]':>21s}{'S-curve T at shaped residual [ms]':>35s}"
-          f"{'shaped T [ms]':>15s}{'I S-curve/shaped [A]':>22s}")
+          f"{'shaped T [ms]':>15s}{'I S-curve/shaped [A]':>22s}{'planned T [ms]':>16s}"
+          f"{'planned residual [um]':>23s}{'I planned [A]':>15s}")
     for name, (start, target, t_move) in MOVES.items():
         plain_move = PointToPoint(start, target, t_move, "scurve", params=params)
         # the shaper for this move: its direction along it and over the volume
@@ -88,13 +91,17 @@ def main() -> None:
         plain, _ = verify_move(cs, plain_move)
         equal_t, _ = verify_move(cs, same_time)
         full, _ = verify_move(cs, shaped)
+        planned = plan_move(cs, start, target,
+                            MotionLimits.from_robot(cs, full.residual_vibration))
         t_equal = shortest_scurve(cs, start, target, full.residual_vibration, 0.5 * t_move,
                                   6.0 * t_move)
         print(f"{name:16s}{design.kind:>10s}{1e3 * delay:11.1f}{1e3 * t_move:8.0f}"
               f"{1e6 * plain.residual_vibration:14.3g}"
               f"{1e6 * equal_t.residual_vibration:21.3g}{1e3 * t_equal:35.0f}"
               f"{1e3 * shaped.duration:15.0f}"
-              f"{plain.peak_current:11.3g}/{full.peak_current:<10.3g}")
+              f"{plain.peak_current:11.3g}/{full.peak_current:<10.3g}"
+              f"{1e3 * planned.duration:16.1f}{1e6 * planned.check.residual_vibration:23.3g}"
+              f"{planned.check.peak_current:15.3g}")
 
 
 if __name__ == "__main__":
