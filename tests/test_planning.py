@@ -59,36 +59,45 @@ def planned(planner):
     return planner.plan()
 
 
-def test_commands_are_exactly_linear_in_the_path(printer, planner):
+@pytest.mark.parametrize("robot", ["printer", "reference"])
+def test_commands_are_exactly_linear_in_the_path(robot, printer, reference_params):
     """The servo's commands of a planned move are u_held + K0 sigma + K1 sigma' to rounding.
 
-    K0's position rows are checked against the actuator travel from the robot's inverse
-    kinematics (independent of the probes command_map reads them from).
+    Velocity loop (printer: speed references) and position loop (reference robot:
+    position references). K0 and K1 are checked against the actuator travel from the
+    robot's inverse kinematics (independent of the probes command_map reads them from).
     """
+    cs = printer if robot == "printer" else CoupledSystem(reference_params, "position")
+    path = ActuatorPath(cs, START, TARGET)
     rng = np.random.default_rng(3)
     jerks = rng.normal(size=12) * 1e3
     jerks -= jerks.mean()
-    traj = PlannedTrajectory(planner.path, 0.08, jerks)
+    traj = PlannedTrajectory(path, 0.08, jerks)
     t = np.sort(rng.uniform(0.0, 0.08, 40))
-    op = printer.operating_point(START)
-    commands = reference_function(printer, op, traj)(t)[0]
+    op = cs.operating_point(START)
+    commands = reference_function(cs, op, traj)(t)[0]
     sigma, rate, _ = traj.path(t)
-    k0, k1 = command_map(printer, planner.path)
+    k0, k1 = command_map(cs, path)
     expected = op.u[:k0.size] + sigma[:, None] * k0 + rate[:, None] * k1
-    assert np.max(np.abs(commands - expected)) <= 1e-9 * np.max(np.abs(commands))
-    travel = (printer.robot.actuator_motion(TARGET[None], np.zeros((1, 3)), np.zeros((1, 3)))[0]
-              - printer.robot.actuator_motion(START[None], np.zeros((1, 3)),
-                                              np.zeros((1, 3)))[0])[0]
-    to_motor = np.array([1.0 / d.speed_to_slider for d in printer.drives])
-    names = printer.commands
-    speed = names.index("speed_ref")
-    np.testing.assert_allclose(k1[speed::len(names)], travel * to_motor, rtol=1e-9,
-                               atol=1e-12 * np.max(np.abs(travel * to_motor)))
+    assert np.max(np.abs(commands - expected)) <= 1e-9 * np.max(np.abs(commands - op.u[:k0.size]))
+    zero = np.zeros((1, 3))
+    travel = (cs.robot.actuator_motion(TARGET[None], zero, zero)[0]
+              - cs.robot.actuator_motion(START[None], zero, zero)[0])[0]
+    to_motor = np.array([1.0 / d.speed_to_slider for d in cs.drives])
+    names = cs.commands
+    expect = {"speed_ref": (np.zeros(3), travel * to_motor), "position_ref": (travel, np.zeros(3))}
+    for name, (want0, want1) in expect.items():
+        if name in names:
+            k = names.index(name)
+            scale = 1e-12 * np.max(np.abs(travel * to_motor))
+            np.testing.assert_allclose(k0[k::len(names)], want0, rtol=1e-9, atol=scale)
+            np.testing.assert_allclose(k1[k::len(names)], want1, rtol=1e-9, atol=scale)
 
 
 def test_forward_kinematics_of_the_path_is_consistent(planner):
     """Poses invert to the actuator line (1e-12 m); velocity and acceleration are the
-    pose's time derivatives (central differences, truncation ~ h^2 |p'''| ~ 1e-7)."""
+    pose's time derivatives (central differences, truncation ~ h^2 |p'''| ~ 1e-7).
+    """
     path = planner.path
     sigma = np.linspace(0.0, 1.0, 11)
     back = path.robot.actuator_motion(path.poses(sigma), np.zeros((11, 3)), np.zeros((11, 3)))[0]
@@ -105,7 +114,8 @@ def test_forward_kinematics_of_the_path_is_consistent(planner):
 
 def test_modal_output_maps_match_the_linear_ode(printer, planner):
     """The optimiser's knot currents (start model) equal an ODE integration of the linear
-    model driven by the simulation's own commands (rtol 1e-9 ODE): 1e-5 of the peak."""
+    model driven by the simulation's own commands (rtol 1e-9 ODE): 1e-5 of the peak.
+    """
     duration, n = 0.06, planner.intervals
     rng = np.random.default_rng(5)
     q = rng.normal(size=n)
@@ -166,7 +176,8 @@ def test_planned_move_is_25_percent_faster_than_any_equal_residual_scurve(printe
 
 def test_the_model_set_is_robust_not_one_exact_cancellation(planner, planned):
     """The plan holds the bound on every path model and spread, and its measured residual
-    is within the bound although the start model alone is not the robot."""
+    is within the bound although the start model alone is not the robot.
+    """
     terms = planner._residual_terms(planned.duration, planned.planned_limits["residual_m"])
     assert len(terms) == len(planning.PATH_POSES) * 3
     q = planned.trajectory.jerks * planned.duration**3

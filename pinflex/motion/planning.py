@@ -106,6 +106,10 @@ PLAN_MARGIN = 0.9
 """The first round plans to this fraction of the actuator limits: the drive's voltage
 clips at U_max on the simulation, and a clipped drive rings far beyond the model."""
 
+MIN_DURATION_S = 1e-3
+"""Shortest move time the bisection tries [s] (below it the jerk intervals are shorter
+than the drive's electrical time constants that the linear models resolve)."""
+
 SCURVE_SCAN = 10
 """S-curve times scanned by :func:`shortest_scurve` before its bisection."""
 
@@ -334,7 +338,9 @@ class PlannedTrajectory(Trajectory):
 
 
 class _Held(Trajectory):
-    """The end-effector motion at one path parameter and rate (a probe of the command map)."""
+    """A probe of the command map: at rest at the start for t <= 0, then at one path
+    parameter and rate (the simulation's commands take their offset at t = 0).
+    """
 
     def __init__(self, path: ActuatorPath, sigma: float, rate: float) -> None:
         self.actuator_path, self.sigma, self.rate = path, sigma, rate
@@ -344,9 +350,9 @@ class _Held(Trajectory):
         return 1.0
 
     def _evaluate(self, t: np.ndarray) -> Vectors:
-        n = t.size
-        return self.actuator_path.motion(np.full(n, self.sigma), np.full(n, self.rate),
-                                         np.zeros(n))
+        moved = t > 0.0
+        return self.actuator_path.motion(np.where(moved, self.sigma, 0.0),
+                                         np.where(moved, self.rate, 0.0), np.zeros(t.size))
 
 
 def command_map(cs: CoupledSystem, path: ActuatorPath) -> tuple[np.ndarray, np.ndarray]:
@@ -362,7 +368,11 @@ def command_map(cs: CoupledSystem, path: ActuatorPath) -> tuple[np.ndarray, np.n
         return reference_function(cs, op, _Held(path, sigma, rate))(t)[0][0]
 
     base = probe(0.0, 0.0)
-    return probe(1.0, 0.0) - base, probe(0.0, 1.0) - base
+    k0, k1 = probe(1.0, 0.0) - base, probe(0.0, 1.0) - base
+    if not (np.any(k0) or np.any(k1)):
+        raise ConfigError(f"loop = {cs.loop!r}: the servo's commands do not follow the move, "
+                          "so there is nothing to plan", key="loop")
+    return k0, k1
 
 
 # ------------------------------------------------------------------ models
@@ -784,7 +794,7 @@ class MovePlanner:
                 f"{self.limits.motor_speed_rad_s:g} rad/s is too tight for it", key="limits")
         if lo == 0.0:
             lo = 0.5 * hi
-            while True:
+            while lo >= MIN_DURATION_S:
                 ok, jerks, _ = self._solve(lo, planned, bound)
                 if not ok:
                     break
