@@ -338,8 +338,9 @@ class PlannedTrajectory(Trajectory):
 
 
 class _Held(Trajectory):
-    """A probe of the command map: at rest at the start for t <= 0, then at one path
-    parameter and rate (the simulation's commands take their offset at t = 0).
+    """A probe of the command map: at one path parameter and rate for t > 0.
+
+    It rests at the start for t <= 0, where the simulation's commands take their offset.
     """
 
     def __init__(self, path: ActuatorPath, sigma: float, rate: float) -> None:
