@@ -23,13 +23,16 @@ vibration every one of them also with its oscillatory eigenvalues scaled by
 leave every one of these models below the residual bound, as a robust input
 shaper must hold over a frequency band: it cannot rely on the exact
 cancellation of one model's modes, which the pose-dependence of the modes and
-the model's error break (a plan on the start pose's model alone left 30x its
+the model's error break (a prototype planned on the start pose's model alone,
+with the commands of a straight move linearized there, left 59 um against a 2 um
 bound on the nonlinear robot). Why not the nonlinear model in the optimiser:
 each of the ~10 fixed-time solves would become a nonconvex NLP over the
 ~70-state trajectory, with thousands of variables instead of ``N``, well over
 the 30 s budget; with linear models and exact linear commands every fixed-time
-problem is a linear program in the ``N`` jerks (below), solved by IPOPT in a
-fraction of a second. What the linear models still miss (the inertia and
+problem is a linear program in the ``N`` jerks (below), which CasADi's conic
+interface solves with HiGHS in a fraction of a second (IPOPT through the same
+interface, :data:`~pinflex.motion.plan_defaults.SOLVERS`, finds the same optimum
+but took tens of seconds per solve on the printer's problems). What the linear models still miss (the inertia and
 Coriolis forces of the real motion, the modes between the sampled poses) is
 measured, not assumed: every plan is simulated on the nonlinear coupled model
 (compiled RK4, :func:`~pinflex.motion.shaping.verify_move`), and while a
