@@ -185,6 +185,20 @@ def test_the_model_set_is_robust_not_one_exact_cancellation(planner, planned):
         assert float(weight @ np.abs(amp @ q + offset)) / planning._OCTAGON <= 1.0 + 1e-6
 
 
+def test_ipopt_and_highs_find_the_same_optimum(printer):
+    """The fixed-time linear program through IPOPT equals the HiGHS optimum (1e-5)."""
+    limits = MotionLimits.from_robot(printer, BOUND_M)
+    planned = {"voltage_v": 21.6, "current_a": 1.8, "motor_speed_rad_s": 135.0,
+               "rod_bending_m": math.inf}
+    worst = []
+    for solver in ("highs", "ipopt"):
+        p = MovePlanner(printer, START, TARGET, limits, intervals=20, solver=solver)
+        ok, _, value = p._solve(0.08, planned, BOUND_M)
+        assert ok
+        worst.append(value)
+    assert worst[1] == pytest.approx(worst[0], rel=1e-5, abs=1e-9)
+
+
 @pytest.mark.parametrize(("args", "message"), [
     (("--target", "0.5", "0", "0"), "outside the workspace"),
     (("--residual", "0"), "residual_m = 0.0"),

@@ -15,4 +15,4 @@ DEFAULT_SPREAD = 0.05
 SOLVERS: tuple[str, ...] = ("highs", "ipopt")
 """CasADi solvers of the fixed-time linear program: HiGHS (simplex, the default) or
 IPOPT (interior point, through CasADi's ``nlpsol`` conic plugin; the same optimum,
-slower on these problems)."""
+about 15x slower on these problems)."""

@@ -31,9 +31,9 @@ each of the ~10 fixed-time solves would become a nonconvex NLP over the
 the 30 s budget; with linear models and exact linear commands every fixed-time
 problem is a linear program in the ``N`` jerks (below), which CasADi's conic
 interface solves with HiGHS in a fraction of a second (IPOPT through the same
-interface, :data:`~pinflex.motion.plan_defaults.SOLVERS`, finds the same optimum
-but took tens of seconds per solve on the printer's problems). What the linear models still miss (the inertia and
-Coriolis forces of the real motion, the modes between the sampled poses) is
+interface, :data:`~pinflex.motion.plan_defaults.SOLVERS`, finds the same optimum,
+about 15x slower on the printer's problems). What the linear models still miss
+(the inertia and Coriolis forces of the real motion, the modes between the sampled poses) is
 measured, not assumed: every plan is simulated on the nonlinear coupled model
 (compiled RK4, :func:`~pinflex.motion.shaping.verify_move`), and while a
 measured peak or the measured residual exceeds its limit, the planner tightens
@@ -629,8 +629,8 @@ class MovePlanner:
         """The output maps of one model for a move time.
 
         Per limit key the outputs' deviation at the knots 1..N and the midpoints, per
-        unit of the scaled jerk ``q = j T^3`` (2N, rows, N); and sigma, sigma', sigma'' at T
-        per unit q (3, N).
+        unit of the scaled jerk ``q = j T^3`` (2N, rows, N), and under ``"sigma"`` the
+        path parameter there (2N, 1, N); and sigma, sigma', sigma'' at T per unit q (3, N).
         """
         n = self.intervals
         unit = duration**-3
@@ -643,16 +643,24 @@ class MovePlanner:
             out[key] = (np.einsum("rm,kmn->krn", cv, states[:, :, 0, :]).real
                         + dk[None, :, 0:1] * sigma[:, None, :]
                         + dk[None, :, 1:2] * rate[:, None, :])
+        out["sigma"] = sigma[:, None, :]
         return out, knots[n, 0, 1:, :].real * unit
 
     def _constraints(self, duration: float, planned: dict[str, float]
                      ) -> tuple[list[np.ndarray], list[np.ndarray], list[np.ndarray]]:
         """Output rows at knots and midpoints (dense in the N scaled jerks), their bounds."""
         n = self.intervals
-        rows, lo, hi = [], [], []
+        rows: list[np.ndarray] = []
+        lo: list[np.ndarray] = []
+        hi: list[np.ndarray] = []
         end = np.zeros((3, n))
         for model in self.models:
             maps, end = self._output_maps(model, duration)
+            path = maps.pop("sigma")
+            if not rows:  # the path parameter stays on the checked segment [0, 1]
+                rows.append(path.reshape(-1, n))
+                lo.append(np.zeros(2 * n))
+                hi.append(np.ones(2 * n))
             for key, m in maps.items():
                 lim = planned.get(key, math.inf)
                 if not math.isfinite(lim):
@@ -763,7 +771,9 @@ class MovePlanner:
         q = np.asarray(jerks, dtype=float) * duration**3
         out: dict[str, float] = {}
         for model in self.models:
-            for key, m in self._output_maps(model, duration)[0].items():
+            maps = self._output_maps(model, duration)[0]
+            maps.pop("sigma")
+            for key, m in maps.items():
                 peak = float(np.max(np.abs(m @ q + self.held[key])))
                 out[key] = max(out.get(key, 0.0), peak)
         return out
