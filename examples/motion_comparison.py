@@ -11,9 +11,9 @@ it and over the volume, ``pinflex.motion.shaping``):
   (linear model, bisection) is no larger than the shaped move's, against the
   shaped move's total time;
 * peak motor current of each (nonlinear simulation);
-* the planned move (``pinflex.motion.planning``) to the shaped move's measured
-  residual as its bound: its least time and its peak current, both measured on the
-  nonlinear simulation.
+* the planned move (``pinflex.motion.planning``) to a residual bound of
+  :data:`PLAN_BOUND_M` against the shortest straight S-curve with the same measured
+  residual (both on the nonlinear simulation), and the plan's peak current.
 
 The moves stay within the drive's 24 V: a 113 mm move at the edge in 0.2 s would
 saturate it (peak voltage = U_max), and the saturated drive rings 20x more than
@@ -31,6 +31,7 @@ import numpy as np
 
 from pinflex.coupled.system import CoupledSystem
 from pinflex.motion.planning import MotionLimits, plan_move
+from pinflex.motion.planning import shortest_scurve as shortest_scurve_nonlinear
 from pinflex.motion.shaping import ShapedTrajectory, linear_residuals, shape_move, verify_move
 from pinflex.motion.trajectories import PointToPoint
 from pinflex.params import load_parameters
@@ -44,6 +45,9 @@ MOVES = {
     "long, edge": (np.array([0.0, -0.08, -0.05]), np.array([0.08, 0.0, -0.05]), 0.35),
 }
 """Name -> (start [m], target [m], S-curve time [s])."""
+
+PLAN_BOUND_M = 2e-6
+"""Residual vibration bound of the planned moves [m]."""
 
 
 def shortest_scurve(cs, start, target, residual, t_lo, t_hi, rtol=0.01):
@@ -79,7 +83,7 @@ def main() -> None:
     print(f"{'move':16s}{'shaper':>10s}{'delay [ms]':>11s}{'T [ms]':>8s}{'S-curve [um]':>14s}"
           f"{'shaped, same T [um]':>21s}{'S-curve T at shaped residual [ms]':>35s}"
           f"{'shaped T [ms]':>15s}{'I S-curve/shaped [A]':>22s}{'planned T [ms]':>16s}"
-          f"{'planned residual [um]':>23s}{'I planned [A]':>15s}")
+          f"{'planned residual [um]':>23s}{'S-curve T at it [ms]':>22s}{'I planned [A]':>15s}")
     for name, (start, target, t_move) in MOVES.items():
         plain_move = PointToPoint(start, target, t_move, "scurve", params=params)
         # the shaper for this move: its direction along it and over the volume
@@ -91,8 +95,9 @@ def main() -> None:
         plain, _ = verify_move(cs, plain_move)
         equal_t, _ = verify_move(cs, same_time)
         full, _ = verify_move(cs, shaped)
-        planned = plan_move(cs, start, target,
-                            MotionLimits.from_robot(cs, full.residual_vibration))
+        planned = plan_move(cs, start, target, MotionLimits.from_robot(cs, PLAN_BOUND_M))
+        t_scurve = shortest_scurve_nonlinear(cs, start, target,
+                                             planned.check.residual_vibration)["duration_s"]
         t_equal = shortest_scurve(cs, start, target, full.residual_vibration, 0.5 * t_move,
                                   6.0 * t_move)
         print(f"{name:16s}{design.kind:>10s}{1e3 * delay:11.1f}{1e3 * t_move:8.0f}"
@@ -101,7 +106,8 @@ def main() -> None:
               f"{1e3 * shaped.duration:15.0f}"
               f"{plain.peak_current:11.3g}/{full.peak_current:<10.3g}"
               f"{1e3 * planned.duration:16.1f}{1e6 * planned.check.residual_vibration:23.3g}"
-              f"{planned.check.peak_current:15.3g}")
+              f"{1e3 * t_scurve:22.1f}{planned.check.peak_current:15.3g}"
+              f"{'' if planned.met else '  (plan exceeds a limit)'}")
 
 
 if __name__ == "__main__":
