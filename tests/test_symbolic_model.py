@@ -15,17 +15,22 @@ BRIDGE_REL = 1e-12
 
 @pytest.fixture(scope="module")
 def sym(delta):
+    """The symbolic CasADi model of the reference Delta's flexible mechanism."""
     return SymbolicMechanism(delta.flexible)
 
 
 def _state(delta, seed):
     rng = np.random.default_rng(seed)
     q = delta.configuration(np.array([0.02, -0.01, 0.03])) + 1e-3 * rng.standard_normal(21)
-    return q, 1e-4 * rng.standard_normal(24), rng.standard_normal(21), 0.01 * rng.standard_normal(24)
+    eta = 1e-4 * rng.standard_normal(24)
+    v = rng.standard_normal(21)
+    etad = 0.01 * rng.standard_normal(24)
+    return q, eta, v, etad
 
 
 @pytest.mark.parametrize("seed", [0, 1])
 def test_equations_match_flexible_mechanism(delta, sym, seed):
+    """The symbolic M, h, phi, J, gamma equal the numeric mechanism's to BRIDGE_REL."""
     q, eta, v, etad = _state(delta, seed)
     ref = delta.flexible.evaluate(q, v, eta, etad)
     out = [np.array(o) for o in sym.function(q, eta, v, etad)]
@@ -38,6 +43,7 @@ def test_equations_match_flexible_mechanism(delta, sym, seed):
 
 
 def test_energy_matches(delta, sym):
+    """Symbolic kinetic and potential energies equal the numeric ones to BRIDGE_REL."""
     q, eta, v, etad = _state(delta, 2)
     t_ref, v_ref = delta.flexible.energy(q, v, eta, etad)
     t, vp = (float(x) for x in sym.energy_function(q, eta, v, etad))
@@ -46,7 +52,7 @@ def test_energy_matches(delta, sym):
 
 
 def test_drift_is_second_derivative_of_closure(delta, sym):
-    """gamma = d2phi/dt2 - J xdd along x(t) = x + t xd (xdd = 0): central difference."""
+    """Drift gamma = d2phi/dt2 - J xdd along x(t) = x + t xd (xdd = 0), by central difference."""
     q, eta, v, etad = _state(delta, 3)
     h = 1e-4
     phi = [np.array(sym.function(q + k * h * v, eta + k * h * etad, v, etad)[2]).ravel()
@@ -57,6 +63,7 @@ def test_drift_is_second_derivative_of_closure(delta, sym):
 
 
 def test_multi_dof_joint_rejected():
+    """A free-flyer joint is refused: one-dof joints only."""
     model = pin.Model()
     model.addJoint(0, pin.JointModelFreeFlyer(), pin.SE3.Identity(), "base")
     with pytest.raises(ConfigError, match="'base'.*1-dof joints only"):

@@ -13,9 +13,9 @@ from lxml import etree
 from pinflex.cli.main import main
 from pinflex.delta.urdf import urdf_string
 from pinflex.exceptions import ConfigError
+from pinflex.params import DeltaParameters, parameters_from_dict
 from pinflex.rigid.extension import NAMESPACE, read_extension
 from pinflex.rigid.model import RobotModel
-from pinflex.params import DeltaParameters, parameters_from_dict
 
 REPO = Path(__file__).resolve().parents[1]
 COMMITTED = REPO / "urdf" / "linear_delta.urdf"
@@ -40,7 +40,7 @@ def _same_xml(a: etree._Element, b: etree._Element, path: str = "") -> None:
     ca = [c for c in a if isinstance(c.tag, str)]
     cb = [c for c in b if isinstance(c.tag, str)]
     assert len(ca) == len(cb), here
-    for x, y in zip(ca, cb):
+    for x, y in zip(ca, cb, strict=True):
         _same_xml(x, y, here)
 
 
@@ -52,12 +52,14 @@ def test_committed_urdf_is_not_stale():
 
 
 def test_urdf_command_writes_the_same_file(tmp_path):
+    """`pinflex urdf` writes the same XML as the committed URDF."""
     out = tmp_path / "d.urdf"
     assert main(["urdf", "--out", str(out)]) == 0
     _same_xml(etree.fromstring(out.read_bytes()), etree.fromstring(COMMITTED.read_bytes()))
 
 
 def test_pinocchio_tree_and_masses():
+    """The committed URDF has 21 coordinates, 18 constraints and the parameters' inertias."""
     p = DeltaParameters()
     robot = RobotModel.from_file(COMMITTED)
     model = robot.model
@@ -80,6 +82,7 @@ def test_pinocchio_tree_and_masses():
 
 
 def test_extension_declares_closures_drives_and_flexible_rods():
+    """The extension declares 6 loop closures, 3 drives and the rods' modes and axial model."""
     ext = read_extension(COMMITTED.read_bytes())
     assert len(ext.loop_closures) == 6 and len(ext.actuators) == 3
     assert {f.boundary for f in ext.flexible_links} == {"pinned-pinned"}
@@ -101,19 +104,35 @@ def _with_extension(body: str) -> str:
     ("body", "message"),
     [
         ("<pinflex:gear/>", "unknown element"),
-        ('<pinflex:spring name="s" link1="a" xyz1="0 0 0" link2="a" xyz2="0 0 0" stiffness="-1" rest_length="0"/>', "stiffness, rest_length and damping >= 0"),
-        ('<pinflex:loop_closure name="c" link1="a" xyz1="0 0 0" link2="a"/>', "lacks the attribute 'xyz2'"),
-        ('<pinflex:loop_closure name="c" link1="a" xyz1="0 0" link2="a" xyz2="0 0 0"/>', "needs 3 numbers"),
-        ('<pinflex:loop_closure name="c" type="weld" link1="a" xyz1="0 0 0" link2="a" xyz2="0 0 0"/>', "only 'point'"),
+        (
+            '<pinflex:spring name="s" link1="a" xyz1="0 0 0" link2="a" xyz2="0 0 0" '
+            'stiffness="-1" rest_length="0"/>',
+            "stiffness, rest_length and damping >= 0",
+        ),
+        (
+            '<pinflex:loop_closure name="c" link1="a" xyz1="0 0 0" link2="a"/>',
+            "lacks the attribute 'xyz2'",
+        ),
+        (
+            '<pinflex:loop_closure name="c" link1="a" xyz1="0 0" link2="a" xyz2="0 0 0"/>',
+            "needs 3 numbers",
+        ),
+        (
+            '<pinflex:loop_closure name="c" type="weld" link1="a" xyz1="0 0 0" link2="a" '
+            'xyz2="0 0 0"/>',
+            "only 'point'",
+        ),
         ('<pinflex:actuator name="d" joint="j" gear_ratio="fast"/>', "is not a number"),
     ],
 )
 def test_extension_errors(body, message):
+    """Malformed extension elements are refused with their messages."""
     with pytest.raises(ConfigError, match=message):
         read_extension(_with_extension(body))
 
 
 def test_loader_errors(tmp_path):
+    """Malformed XML, unknown links or joints and a missing file are refused."""
     with pytest.raises(ConfigError, match="not well-formed"):
         read_extension("<robot")
     with pytest.raises(ConfigError, match="names link 'nowhere'"):
@@ -138,9 +157,11 @@ FOUR_BAR = f"""<?xml version="1.0"?>
   <joint name="crank" type="revolute"><parent link="ground"/><child link="crank"/>
     <axis xyz="0 0 1"/><limit effort="10" velocity="10" lower="-10" upper="10"/></joint>
   <joint name="coupler" type="revolute"><parent link="crank"/><child link="coupler"/>
-    <origin xyz="0.1 0 0"/><axis xyz="0 0 1"/><limit effort="0" velocity="10" lower="-10" upper="10"/></joint>
+    <origin xyz="0.1 0 0"/><axis xyz="0 0 1"/>
+    <limit effort="0" velocity="10" lower="-10" upper="10"/></joint>
   <joint name="rocker" type="revolute"><parent link="ground"/><child link="rocker"/>
-    <origin xyz="0.25 0 0"/><axis xyz="0 0 1"/><limit effort="0" velocity="10" lower="-10" upper="10"/></joint>
+    <origin xyz="0.25 0 0"/><axis xyz="0 0 1"/>
+    <limit effort="0" velocity="10" lower="-10" upper="10"/></joint>
   <pinflex:extension>
     <pinflex:loop_closure name="pin" link1="coupler" xyz1="0.3 0 0" link2="rocker" xyz2="0.2 0 0"/>
     <pinflex:actuator name="motor" joint="crank" transmission="1" gear_ratio="1"
