@@ -159,6 +159,10 @@ def test_planned_move_meets_every_limit_on_an_independent_nonlinear_simulation(p
                    sample_rate_hz=5000.0, method="bdf", rtol=1e-8, atol=1e-12)
     vibration, _ = window_measures(res.t, res.y[:, :3], traj.duration + check.settle, 0.2)
     assert vibration <= WITHIN * BOUND_M
+    # it does arrive: the path parameter ends at 1 with the knots, and so does the robot
+    np.testing.assert_allclose(traj._knots[-1], [1.0, 0.0, 0.0], atol=1e-6)
+    assert np.linalg.norm(res.y[-1, :3] - TARGET) <= 1e-4
+    assert np.linalg.norm(res.y[0, :3] - START) <= 1e-9
     names = list(printer.output_names)
     for prefix, limit in (("armature_voltage", limits.voltage_v),
                           ("motor_current", limits.current_a),

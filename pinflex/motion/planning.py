@@ -97,17 +97,26 @@ PATH_POSES = (0.0, 0.5, 1.0)
 TIME_RTOL = 0.01
 """Relative width of the final bisection bracket of the move time [-]."""
 
-MAX_ROUNDS = 5
+MAX_ROUNDS = 8
 """Plan-and-measure rounds (each tightens the limits the nonlinear simulation exceeded)."""
 
 TIGHTEN_MARGIN = 0.97
 """A limit exceeded on the simulation by the factor ``m`` is planned again at
-``TIGHTEN_MARGIN / m`` of its last planned value (the residual: squared, it scales
-less than linearly with the plan's bound)."""
+``TIGHTEN_MARGIN / m`` of its last planned value (the residual: see
+:data:`RESIDUAL_CUT`)."""
+
+RESIDUAL_CUT = 0.5
+"""A residual the simulation finds above its bound halves the optimiser's bound at least:
+near the bound the measured residual is the models' error, which a small cut does not
+reach (it barely lengthens the move)."""
 
 PLAN_MARGIN = 0.9
 """The first round plans to this fraction of the actuator limits: the drive's voltage
 clips at U_max on the simulation, and a clipped drive rings far beyond the model."""
+
+FEASIBILITY_TOL = 1e-7
+"""Largest violation of a row (each scaled to a largest coefficient of 1) that a solver's
+solution may have to be accepted [-]."""
 
 MIN_DURATION_S = 1e-3
 """Shortest move time the bisection tries [s] (below it the jerk intervals are shorter
@@ -754,10 +763,14 @@ class MovePlanner:
                          lba=lba, uba=uba)
             self.solves += 1
             stats = solver.stats()
-            if stats["success"] or "nfeasible" in str(stats.get("return_status")):
+            sol = np.array(res["x"]).ravel()
+            # a solver's "optimal" is taken only if its point meets the (scaled) rows
+            g = g_mat @ sol
+            ok = bool(stats["success"]) and bool(
+                np.all(g >= lba - FEASIBILITY_TOL) and np.all(g <= uba + FEASIBILITY_TOL)
+                and np.all(sol >= lbx - FEASIBILITY_TOL))
+            if ok or "nfeasible" in str(stats.get("return_status")):
                 break  # solved, or proven infeasible; otherwise the next strategy
-        sol = np.array(res["x"]).ravel()
-        ok = bool(stats["success"])
         worst, col = 0.0, n
         for _, _, weight in terms:
             worst = max(worst, float(np.sum(sol[col:col + weight.size])))
@@ -858,7 +871,7 @@ class MovePlanner:
             for key, ratio in excess.items():
                 if ratio > 1.0:
                     if key == "residual_m":
-                        bound *= TIGHTEN_MARGIN / ratio
+                        bound *= min(TIGHTEN_MARGIN / ratio, RESIDUAL_CUT)
                     else:
                         planned[key] *= TIGHTEN_MARGIN / ratio
         return move
