@@ -137,7 +137,8 @@ SOLVER_OPTIONS: dict[str, tuple[dict, ...]] = {
                    for strategy in ({}, {"solver": "ipm"}, {"simplex_strategy": 4})),
     "ipopt": ({"error_on_fail": False, "nlpsol": "ipopt", "nlpsol_options": {
         "ipopt.print_level": 0, "print_time": False, "ipopt.sb": "yes",
-        "ipopt.max_iter": IPOPT_MAX_ITER, "ipopt.tol": 1e-9}},),
+        "ipopt.max_iter": IPOPT_MAX_ITER, "ipopt.tol": 1e-9, "ipopt.constr_viol_tol": 1e-9,
+        "ipopt.bound_relax_factor": 0.0}},),
 }
 """Options of each solver (quiet), tried in turn while a solve neither succeeds nor
 proves the problem infeasible (HiGHS: dual simplex, interior point, primal simplex)."""
