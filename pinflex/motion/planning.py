@@ -125,6 +125,10 @@ than the drive's electrical time constants that the linear models resolve)."""
 SCURVE_SCAN = 10
 """S-curve times scanned by :func:`shortest_scurve` before its bisection."""
 
+LATER_GROWTH = 1.15
+"""A later round, whose last time its tightened limits made infeasible, first tries this
+factor longer (then growing steps up to doubling), not twice the time."""
+
 MAX_BRACKET_STEPS = 12
 """Doublings allowed to find a feasible move time."""
 
@@ -807,16 +811,18 @@ class MovePlanner:
             The time, its jerks and the largest time found infeasible.
         """
         lo, hi, best = infeasible, max(guess, infeasible), None
+        grow = 2.0 if infeasible == 0.0 else LATER_GROWTH
         for _ in range(MAX_BRACKET_STEPS):
             ok, jerks, _ = self._solve(hi, planned, bound)
             if ok:
                 best = (hi, jerks)
                 break
-            lo, hi = hi, 2.0 * hi
+            lo, hi = hi, grow * hi
+            grow = min(2.0 * grow - 1.0, 2.0)
         if best is None:
             raise ConfigError(
                 f"no move from {self.path.start.tolist()} to {self.path.target.tolist()} m "
-                f"within {hi / 2.0:.3g} s meets the limits: the residual bound "
+                f"within {lo:.3g} s meets the limits: the residual bound "
                 f"{self.limits.residual_m:g} m, U_max {self.limits.voltage_v:g} V, current "
                 f"{self.limits.current_a:g} A or motor speed "
                 f"{self.limits.motor_speed_rad_s:g} rad/s is too tight for it", key="limits")
