@@ -1,4 +1,4 @@
-r"""Vibration-bounded minimum-time point-to-point moves (CasADi + IPOPT), checked on the robot.
+r"""Vibration-bounded minimum-time point-to-point moves (CasADi), checked on the robot.
 
 **The move** (:class:`PlannedTrajectory`) is a synchronous point-to-point move in
 actuator space: every actuator travels ``s(t) = s_0 + (s_1 - s_0) sigma(t)``
@@ -33,27 +33,33 @@ problem is a linear program in the ``N`` jerks (below), which CasADi's conic
 interface solves with HiGHS in a fraction of a second (IPOPT through the same
 interface, :data:`~pinflex.motion.plan_defaults.SOLVERS`, finds the same optimum,
 about 15x slower on the printer's problems). What the linear models still miss
-(the inertia and Coriolis forces of the real motion, the modes between the sampled poses) is
-measured, not assumed: every plan is simulated on the nonlinear coupled model
-(compiled RK4, :func:`~pinflex.motion.shaping.verify_move`), and while a
-measured peak or the measured residual exceeds its limit, the planner tightens
-that limit in the optimiser by the measured excess and plans again (at most
-:data:`MAX_ROUNDS` rounds). The figures a :class:`PlannedMove` reports are the
-measured ones.
+(the inertia and Coriolis forces of the real motion, the modes between the
+sampled poses) is measured, not assumed: every plan is simulated on the
+nonlinear coupled model (compiled RK4, :func:`~pinflex.motion.shaping.verify_move`),
+and while a measured peak or the measured residual exceeds its limit, the
+planner tightens that limit in the optimiser (:data:`TIGHTEN_MARGIN`,
+:data:`RESIDUAL_CUT`) and plans again, at most :data:`MAX_ROUNDS` rounds. The
+first round plans to :data:`PLAN_MARGIN` of the actuator limits. The figures a
+:class:`PlannedMove` reports are the measured ones.
 
-**The fixed-time problem.** Augmented with the integrator chain of ``sigma`` and
-discretized exactly (zero-order hold on the jerk), every output of every path
-model at every knot -- armature voltages, currents, motor speeds, rod midspan
-bending -- is affine in the jerks; so is each oscillatory mode's amplitude at
-``T`` about the final equilibrium, ``a_k = w_k^T (x(T) - x_f)``. The residual
-vibration that :func:`~pinflex.motion.shaping.verify_move` measures (after the
-servo's settling ``t_s``) is bounded by ``sum_k 2 |C_y v_k| e^{Re(lambda_k)
-t_s} |a_k|`` (triangle inequality), and ``|a_k|`` by ``t_k / cos(pi/8)`` when
-the projections of ``a_k`` on four directions 45 degrees apart lie in
-``[-t_k, t_k]``: linear constraints. The problem minimises the largest of these
-residual bounds over the models, relative to the residual bound; the move is
-feasible at ``T`` when that is at most 1. The least feasible ``T`` is found by
-bisection to :data:`TIME_RTOL`.
+**The fixed-time problem.** In each model's modal coordinates, with the
+integrator chain of ``sigma``, the motion is discretized exactly (the jerk held
+on each interval; closed forms in ``phi_k`` functions), so every output of every
+path model at every knot and interval midpoint -- armature voltages, currents,
+motor speeds, rod midspan bending, and ``sigma`` itself, kept in ``[0, 1]`` -- is
+affine in the jerks; so is each mode's amplitude at ``T`` about the final
+equilibrium, ``a_k = xi_k(T) + f0_k / lambda_k``. The residual vibration that
+:func:`~pinflex.motion.shaping.verify_move` measures (after the servo's
+settling ``t_s``) is bounded by ``sum_k c_k e^{Re(lambda_k) t_s} |a_k|``
+(triangle inequality): ``c_k = 2 |C_y v_k|`` for an oscillatory pair, and for a
+real servo pole ``|C_y v_k|`` times what of its decay the measure's quadratic
+detrending leaves. ``|a_k|`` is bounded by ``t_k / cos(pi/8)`` when the
+projections of ``a_k`` on four directions 45 degrees apart lie in ``[-t_k,
+t_k]``: linear constraints. A move time is feasible when some jerks keep every
+model's bound at most the residual bound within the limits (of those, the
+problem takes the least mean bound over the models); a solver's optimum is
+accepted only if its point meets the rows (:data:`FEASIBILITY_TOL`). The least
+feasible ``T`` is found by bisection to :data:`TIME_RTOL`.
 
 Limits (:class:`MotionLimits`): ``|armature voltage| <= U_max`` (the drive's
 ``supply_voltage``), ``|current| <= max_current``, ``|motor speed| <=
