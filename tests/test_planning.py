@@ -20,6 +20,7 @@ from scipy.integrate import solve_ivp
 from pinflex.coupled.linearization import coupled_linear_model
 from pinflex.coupled.simulate import reference_function, simulate
 from pinflex.coupled.system import CoupledSystem
+from pinflex.exceptions import ConfigError
 from pinflex.motion import planning
 from pinflex.motion.planning import (
     ActuatorPath,
@@ -227,6 +228,14 @@ def test_cli_plan_refuses_a_limit_the_held_robot_exceeds(cli, tmp_path):
     assert status == 2
     assert "current_a = 0.005" in err and "holding" in err
     assert err.count("\n") == 1
+
+
+def test_limits_that_leave_no_move_are_refused(printer):
+    """A motor-speed limit that the move cannot meet in any time tried is one ConfigError."""
+    d = printer.params.drive
+    limits = MotionLimits(d.supply_voltage, d.max_current, 1e-3, BOUND_M)
+    with pytest.raises(ConfigError, match="too tight"):
+        MovePlanner(printer, START, TARGET, limits, intervals=8).plan()
 
 
 def test_cli_plan_non_finite_bound(cli):
