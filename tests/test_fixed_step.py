@@ -1,4 +1,7 @@
-"""The real-time path: symbolic KKT solve, RK4 step rule, RK4 vs IDAS, compiled chunk, free vibration."""
+"""The real-time path: symbolic KKT solve, RK4 step rule, RK4 vs IDAS, compiled chunk.
+
+Also the RK4 free vibration against the linear model, and ``simulate --method rk4``.
+"""
 
 import math
 
@@ -7,14 +10,14 @@ import numpy as np
 import pytest
 
 from pinflex._rk4 import rk4_step
-from pinflex.coupled import fixed_step
 from pinflex.cli.main import main
-from pinflex.coupled.system import CoupledSystem
-from pinflex.delta.robot import Delta
-from pinflex.exceptions import ConfigError
+from pinflex.coupled import fixed_step
 from pinflex.coupled.free_vibration import free_vibration
 from pinflex.coupled.kkt import cholesky, cholesky_solve, diagonal_blocks, solve_constrained
 from pinflex.coupled.simulate import reference_function, simulate
+from pinflex.coupled.system import CoupledSystem
+from pinflex.delta.robot import Delta
+from pinflex.exceptions import ConfigError
 from pinflex.motion.trajectories import trajectory_by_name
 
 SOLVE_REL = 1e-11
@@ -32,11 +35,13 @@ its own error by 9.5e-4 on the fastest mode, the platform mode sees ~(0.37/0.6)^
 
 @pytest.fixture(scope="module")
 def stabilised():
+    """The linear Delta's position-loop coupled system, Baumgarte rate 500 1/s."""
     return CoupledSystem(Delta(), "position", baumgarte_rate=500.0)
 
 
 @pytest.fixture(scope="module")
 def cycle(stabilised):
+    """The pick-and-place cycle's starting operating point and reference function."""
     cs = stabilised
     traj = trajectory_by_name("pick_and_place", cs.params)
     op = cs.operating_point(traj.sample(0.0)[0])
@@ -44,6 +49,7 @@ def cycle(stabilised):
 
 
 def test_cholesky_solve_matches_numpy():
+    """The symbolic Cholesky factor and solve equal numpy's on a random SPD 6x6 to 1e-13."""
     rng = np.random.default_rng(3)
     a = rng.normal(size=(6, 6))
     spd = a @ a.T + 6 * np.eye(6)
@@ -58,6 +64,7 @@ def test_cholesky_solve_matches_numpy():
 
 
 def test_mass_matrix_blocks_are_the_subtrees(stabilised):
+    """The mass matrix's diagonal blocks: platform x, y, z, its rotations, 13 per chain."""
     sm = stabilised.mechanism
     mass = sm.function(sm.q, sm.eta, sm.v, sm.etad)[0]
     sizes = sorted(len(b) for b in diagonal_blocks(ca.sparsify(mass).sparsity()))
@@ -67,6 +74,7 @@ def test_mass_matrix_blocks_are_the_subtrees(stabilised):
 
 
 def test_symbolic_kkt_solve_matches_lu(stabilised):
+    """The symbolic Schur-complement KKT solve equals numpy's LU of the KKT matrix to SOLVE_REL."""
     cs = stabilised
     sm = cs.mechanism
     args = [sm.q, sm.eta, sm.v, sm.etad]
@@ -90,6 +98,7 @@ def test_symbolic_kkt_solve_matches_lu(stabilised):
 
 
 def test_explicit_rhs_equals_the_dae_solution(stabilised):
+    """The explicit right-hand side equals the DAE's state derivative to SOLVE_REL."""
     cs = stabilised
     op = cs.operating_point(np.array([-0.03, 0.02, 0.04]))
     u = op.u.copy()
@@ -109,6 +118,7 @@ def test_rk4_frequency_error_bound():
 
 
 def test_substeps_rule_and_errors():
+    """The fewest substeps with rho h <= MAX_OMEGA_H; a max_step unstable or negative is refused."""
     rho, dt = 5494.0, 2e-4
     n = fixed_step.substeps_for(rho, dt)
     assert n == 2 and rho * dt / n <= fixed_step.MAX_OMEGA_H < rho * dt / (n - 1)
@@ -157,11 +167,13 @@ def test_rk4_amplification_is_what_the_step_does():
 
 
 def test_spectral_radius_is_the_fastest_rod_mode(stabilised):
+    """The spectral radius at home is the second rod bending mode, 850-900 Hz (~874 Hz)."""
     rho = fixed_step.spectral_radius(stabilised, stabilised.operating_point(np.zeros(3)))
     assert 2 * math.pi * 850.0 < rho < 2 * math.pi * 900.0  # second rod bending, ~874 Hz
 
 
 def test_rk4_matches_idas_through_the_cycle(stabilised, cycle):
+    """RK4 equals IDAS (rtol 1e-8) over 20 ms of the cycle to RK4_VS_BDF_M, loops closed to 1e-9."""
     cs = stabilised
     op, cmd = cycle
     rk4 = simulate(cs, 0.02, op, cmd, method="rk4")
@@ -184,6 +196,7 @@ def test_loops_stay_closed_through_the_whole_cycle(stabilised, cycle):
 
 
 def test_rk4_free_vibration_frequency(stabilised):
+    """RK4's 590-600 Hz drive mode to FREQUENCY_REL; its decay, physical plus RK4's, to 2 %."""
     fv = free_vibration(stabilised, stabilised.operating_point(np.zeros(3)), duration=0.03,
                         method="rk4")
     assert 590.0 < fv.linear_hz < 600.0  # the symmetric drive mode
@@ -197,6 +210,7 @@ def test_rk4_free_vibration_frequency(stabilised):
 
 
 def test_compiled_chunk_equals_the_vm_and_is_cached(stabilised, cycle, tmp_path, monkeypatch):
+    """The compiled RK4 chunk equals the CasADi VM bit for bit, and is cached as one library."""
     monkeypatch.setenv("PINFLEX_CACHE", str(tmp_path))
     cs = stabilised
     op, cmd = cycle
@@ -208,6 +222,7 @@ def test_compiled_chunk_equals_the_vm_and_is_cached(stabilised, cycle, tmp_path,
 
 
 def test_bad_method_options_are_config_errors(stabilised):
+    """An unknown method, or max_step with the default (IDAS) method, is a ConfigError."""
     with pytest.raises(ConfigError, match="method"):
         simulate(stabilised, 0.001, method="euler")
     with pytest.raises(ConfigError, match="max_step"):
@@ -215,6 +230,7 @@ def test_bad_method_options_are_config_errors(stabilised):
 
 
 def test_cli_simulate_rk4(tmp_path, capsys):
+    """`pinflex simulate --method rk4` reports rk4 and stores the method and its 0.1 ms step."""
     traj = tmp_path / "step.toml"
     traj.write_text('name = "step"\nstart = [0.0, 0.0, 0.0]\ntarget = [0.0, 0.0, 1e-6]\n')
     out = tmp_path / "out.npz"
