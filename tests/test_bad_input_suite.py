@@ -196,6 +196,7 @@ def _bad_options(tmp: Path, rng: np.random.Generator) -> list[list[str]]:
         ["urdf", "--out", "{p}"],
         ["codegen", "--out", "{p}"],
         ["codegen", "--out", str(tmp / "code"), "--name", "{w}"],
+        ["codegen", "--out", str(tmp / "code"), "--actuator", "{w}"],
         ["simulate", "--trajectory", "step", "--duration", "{n}", "--out", str(tmp / "s.npz")],
         ["simulate", "--trajectory", "step", "--sample-rate", "{n}", "--out",
          str(tmp / "s.npz")],
@@ -230,6 +231,8 @@ def _bad_options(tmp: Path, rng: np.random.Generator) -> list[list[str]]:
         ["view", "--mode", "{n}", "--html", str(tmp / "v.html")],
         ["view", "--sim", "{p}", "--html", str(tmp / "v.html")],
         ["shape", "--move-only", "--no-verify", "--effector-masses", "--duration", "{n}"],
+        ["plan", "--intervals", "{n}"],
+        ["plan", "--solver", "{w}"],
         ["shape", "--move-only", "--no-verify", "--effector-masses", "--tolerance", "{n}",
          "--target", "0.03", "{n}", "0"],
     ]
@@ -251,7 +254,7 @@ def test_generated_bad_options_of_every_command_exit_2_cleanly(tmp_path, capsys)
     covered = {case[0] for case in cases}
     assert covered >= {"ik", "fk", "statics", "modes", "frf", "urdf", "codegen", "simulate",
                        "map", "sweep", "montecarlo", "calibrate", "tune", "report", "view",
-                       "shape"}
+                       "shape", "plan"}
     assert covered >= set(COMMANDS) - {"config"}  # config computes nothing: --config only
     failures = []
     for argv in cases:
