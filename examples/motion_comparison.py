@@ -12,7 +12,7 @@ it and over the volume, ``pinflex.motion.shaping``):
   shaped move's total time;
 * peak motor current of each (nonlinear simulation);
 * the planned move (``pinflex.motion.planning``) to a residual bound of
-  :data:`PLAN_BOUND_M` against the shortest straight S-curve with the same measured
+  ``PLAN_BOUND_M`` against the shortest straight S-curve with the same measured
   residual (both on the nonlinear simulation), and the plan's peak current.
 
 The moves stay within the drive's 24 V: a 113 mm move at the edge in 0.2 s would
