@@ -11,6 +11,9 @@ from __future__ import annotations
 
 import json
 import math
+import os
+import subprocess
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -255,6 +258,30 @@ def test_cli_plan_json(cli):
         assert result["measured"][key] <= result["limits"][key]
     assert len(result["jerks"]) == 16
     assert result["path_deviation_m"] < 1e-3
+
+
+def test_rotary_delta_plan_runs_to_a_met_move_in_a_fresh_interpreter(tmp_path):
+    """Issue 15: the rotary Delta's 100 mm move at z = -0.55 m, whose HiGHS solves were
+    reported to crash natively in round 2, plans to a move within every limit.
+
+    In a child interpreter, so a native crash (a negative return code: the signal) fails
+    this test instead of killing the test run.
+    """
+    robot = tmp_path / "rotary.toml"
+    robot.write_text('[robot]\nkind = "rotary_delta"\n')
+    root = Path(__file__).resolve().parents[1]
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join(
+        [str(root), os.environ.get("PYTHONPATH", "")])}
+    proc = subprocess.run(
+        [sys.executable, "-X", "faulthandler", "-m", "pinflex.cli.main", "plan", "--config",
+         str(robot), "--start", "0", "0", "-0.55", "--target", "0.1", "0", "-0.55",
+         "--intervals", "20", "--json"],
+        capture_output=True, text=True, env=env, timeout=300, check=False)
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    result = json.loads(proc.stdout)
+    assert result["met"]
+    for key in ("voltage_v", "current_a", "motor_speed_rad_s", "residual_m"):
+        assert 0.0 < result["measured"][key] <= result["limits"][key], key
 
 
 def test_module_exports():
