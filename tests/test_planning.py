@@ -263,8 +263,9 @@ def test_cli_plan_json(cli):
 def test_rotary_delta_plan_runs_to_a_met_move_in_a_fresh_interpreter(tmp_path):
     """Issue 15: the rotary Delta's 100 mm move at z = -0.55 m plans to a met move.
 
-    Its HiGHS solves were reported to crash natively in round 2. In a child interpreter, so a native crash (a negative return code: the signal) fails
-    this test instead of killing the test run.
+    Its HiGHS solves were reported to crash natively in round 2. In a child interpreter,
+    so a native crash (a negative return code: the signal) fails this test instead of
+    killing the test run.
     """
     robot = tmp_path / "rotary.toml"
     robot.write_text('[robot]\nkind = "rotary_delta"\n')
