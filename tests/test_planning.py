@@ -99,8 +99,10 @@ def test_commands_are_exactly_linear_in_the_path(robot, printer, reference_param
 
 
 def test_forward_kinematics_of_the_path_is_consistent(planner):
-    """Poses invert to the actuator line (1e-12 m); velocity and acceleration are the
-    pose's time derivatives (central differences, truncation ~ h^2 |p'''| ~ 1e-7).
+    """Poses invert to the actuator line (1e-12 m), with their time derivatives.
+
+    Velocity and acceleration are the pose's time derivatives (central differences,
+    truncation ~ h^2 |p'''| ~ 1e-7).
     """
     path = planner.path
     sigma = np.linspace(0.0, 1.0, 11)
@@ -117,8 +119,10 @@ def test_forward_kinematics_of_the_path_is_consistent(planner):
 
 
 def test_modal_output_maps_match_the_linear_ode(printer, planner):
-    """The optimiser's knot currents (start model) equal an ODE integration of the linear
-    model driven by the simulation's own commands (rtol 1e-9 ODE): 1e-5 of the peak.
+    """The optimiser's knot currents (start model) equal an ODE of the linear model.
+
+    The linear model is driven by the simulation's own commands (rtol 1e-9 ODE); the
+    currents agree to 1e-5 of the peak.
     """
     duration, n = 0.06, planner.intervals
     rng = np.random.default_rng(5)
@@ -183,8 +187,10 @@ def test_planned_move_is_25_percent_faster_than_any_equal_residual_scurve(printe
 
 
 def test_the_model_set_is_robust_not_one_exact_cancellation(planner, planned):
-    """The plan holds the bound on every path model and spread, and its measured residual
-    is within the bound although the start model alone is not the robot.
+    """The plan holds the bound on every path model and spread.
+
+    Its measured residual is within the bound although the start model alone is not
+    the robot.
     """
     terms = planner._residual_terms(planned.duration, planned.planned_limits["residual_m"])
     assert len(terms) == len(planning.PATH_POSES) * 3
