@@ -99,7 +99,7 @@ def test_commands_are_exactly_linear_in_the_path(robot, printer, reference_param
 
 
 def test_forward_kinematics_of_the_path_is_consistent(planner):
-    """Poses invert to the actuator line (1e-12 m), with their time derivatives.
+    """Poses invert to the actuator line (1e-11 m), with their time derivatives.
 
     Velocity and acceleration are the pose's time derivatives (central differences,
     truncation ~ h^2 |p'''| ~ 1e-7).
