@@ -265,3 +265,18 @@ def test_cli_flags_a_saturated_move():
 
     assert _check_dict(check(24.0), 24.0)["saturated"]
     assert not _check_dict(check(23.0), 24.0)["saturated"]
+
+
+def test_move_defaults_start_at_the_robots_home(tmp_path, capsys):
+    """`pinflex shape`'s default move runs from the robot's home pose.
+
+    The rotary Delta's home is (0, 0, -L_b), not the origin it cannot reach; the move
+    ends 30 mm along x from it.
+    """
+    from pinflex.cli.main import main as cli
+
+    robot = tmp_path / "rotary.toml"
+    robot.write_text('[robot]\nkind = "rotary_delta"\n')
+    assert cli(["shape", "--config", str(robot), "--move-only", "--no-verify", "--json"]) == 0
+    poses = json.loads(capsys.readouterr().out)["move_poses"]
+    assert poses[0] == [0.0, 0.0, -0.55] and poses[-1] == pytest.approx([0.03, 0.0, -0.55])

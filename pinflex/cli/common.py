@@ -185,3 +185,40 @@ def fmt(values: Any, digits: int = 6) -> str:
     import numpy as np
 
     return "[" + ", ".join(f"{v:.{digits}g}" for v in np.ravel(values)) + "]"
+
+
+MOVE_OFFSET = (0.03, 0.0, 0.0)
+"""Default target of a point-to-point command, from its start [m]."""
+
+
+def add_move_poses(p: argparse.ArgumentParser) -> None:
+    """``--start`` and ``--target`` [m]; by default the robot's home pose and 30 mm along x."""
+    p.add_argument("--start", nargs=3, type=float, default=None, metavar=("X", "Y", "Z"),
+                   help="start pose [m] (default: the robot's home pose; the linear Delta's "
+                   "is 0 0 0)")
+    p.add_argument("--target", nargs=3, type=float, default=None, metavar=("X", "Y", "Z"),
+                   help="target pose [m] (default: the home pose + 0.03 0 0)")
+
+
+def move_poses(args: argparse.Namespace, home: Iterable[float]) -> tuple[list[float], list[float]]:
+    """``--start`` and ``--target`` [m], the defaults taken from ``home`` (the robot's home)."""
+    at = [float(v) for v in home]
+    start = at if args.start is None else list(args.start)
+    target = ([h + d for h, d in zip(at, MOVE_OFFSET, strict=True)] if args.target is None
+              else list(args.target))
+    return start, target
+
+
+def home_of(params: Any) -> list[float]:
+    """The home pose [m] of a robot file of any kind (a linear Delta's: the origin)."""
+    from pinflex.params import DeltaParameters
+
+    if isinstance(params, DeltaParameters):
+        return [0.0, 0.0, 0.0]
+    home = getattr(params, "home_pose", None)
+    if home is None:
+        from pinflex.flexible.robot import robot_of
+
+        home = robot_of(params).home_pose
+    return [float(v) for v in home]
+

@@ -6,7 +6,14 @@ import argparse
 import math
 import sys
 
-from pinflex.cli.common import add_config, add_json, emit, parameters
+from pinflex.cli.common import (
+    add_config,
+    add_json,
+    add_move_poses,
+    emit,
+    move_poses,
+    parameters,
+)
 from pinflex.motion.plan_defaults import DEFAULT_INTERVALS, DEFAULT_SPREAD, SOLVERS
 from pinflex.servo.names import LOOPS
 
@@ -47,10 +54,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                               formatter_class=argparse.RawDescriptionHelpFormatter)
     add_config(p)
     p.add_argument("--loop", choices=LOOPS[1:], default="position", help="servo configuration")
-    p.add_argument("--start", nargs=3, type=float, default=[0.0, 0.0, 0.0],
-                   metavar=("X", "Y", "Z"), help="start pose [m] (default 0 0 0)")
-    p.add_argument("--target", nargs=3, type=float, default=[0.03, 0.0, 0.0],
-                   metavar=("X", "Y", "Z"), help="target pose [m] (default 0.03 0 0)")
+    add_move_poses(p)
     p.add_argument("--residual", type=float, default=2e-6, metavar="M",
                    help="bound on the end effector's residual vibration after arrival [m] "
                    "(default 2e-6)")
@@ -82,7 +86,8 @@ def run(args: argparse.Namespace) -> int:
     cs = CoupledSystem(params, args.loop)
     limits = MotionLimits.from_robot(
         cs, args.residual, math.inf if args.rod_bending is None else args.rod_bending)
-    planner = MovePlanner(cs, args.start, args.target, limits, args.intervals, args.spread,
+    start, target = move_poses(args, cs.robot.home_pose)
+    planner = MovePlanner(cs, start, target, limits, args.intervals, args.spread,
                           args.window, args.solver)
     sys.stderr.write("pinflex plan: planning and simulating (nonlinear, RK4; the first run "
                      "compiles the equations)\n")

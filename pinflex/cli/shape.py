@@ -7,7 +7,16 @@ import sys
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from pinflex.cli.common import add_config, add_json, emit, fmt, parameters
+from pinflex.cli.common import (
+    add_config,
+    add_json,
+    add_move_poses,
+    emit,
+    fmt,
+    home_of,
+    move_poses,
+    parameters,
+)
 from pinflex.exceptions import ConfigError
 from pinflex.motion.shaper_kinds import KIND_NAMES
 from pinflex.servo.names import LOOPS
@@ -57,10 +66,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                               formatter_class=argparse.RawDescriptionHelpFormatter)
     add_config(p)
     p.add_argument("--loop", choices=LOOPS[1:], default="position", help="servo configuration")
-    p.add_argument("--start", nargs=3, type=float, default=[0.0, 0.0, 0.0],
-                   metavar=("X", "Y", "Z"), help="start pose [m] (default: home)")
-    p.add_argument("--target", nargs=3, type=float, default=[0.03, 0.0, 0.0],
-                   metavar=("X", "Y", "Z"), help="target pose [m] (default 0.03 0 0)")
+    add_move_poses(p)
     p.add_argument("--duration", type=float, default=0.12, metavar="T",
                    help="move time [s] (default 0.12)")
     p.add_argument("--law", choices=("scurve", "quintic"), default="scurve",
@@ -138,7 +144,8 @@ def _move(params, args):
 
     if args.trajectory is not None:
         return _trajectory(args.trajectory, params)
-    return PointToPoint(args.start, args.target, args.duration, args.law, params=params)
+    start, target = move_poses(args, home_of(params))
+    return PointToPoint(start, target, args.duration, args.law, params=params)
 
 
 def _check_dict(check, supply_voltage: float) -> dict:
