@@ -32,6 +32,17 @@ SINGULAR_MARGIN = 1e-9
 E_Z = np.array([0.0, 0.0, 1.0])
 
 
+def _out_of_reach(pose: np.ndarray, chain: int, e_squared: float, la: float,
+                  lb: float) -> UnreachablePoseError:
+    """The error for chain ``chain`` (0-based) whose arm and rods cannot reach ``pose``."""
+    return UnreachablePoseError(
+        f"pose {_fmt(pose)} is outside the workspace: the arm and rods of chain "
+        f"{chain + 1} cannot reach (its platform joints lie {math.sqrt(e_squared):.6g} m "
+        f"from its motor axis' centre, arm {la:.6g} m, rods {lb:.6g} m)",
+        chain=chain + 1,
+    )
+
+
 @dataclass(frozen=True)
 class RotaryDeltaKinematics:
     """Inverse and forward kinematics of one rotary Delta."""
@@ -63,13 +74,7 @@ class RotaryDeltaKinematics:
             rho = math.hypot(e_u, e_z)
             k = (float(e @ e) + la**2 - lb**2) / (2.0 * la)
             if rho <= 0.0 or abs(k) > rho * (1.0 - SINGULAR_MARGIN):
-                raise UnreachablePoseError(
-                    f"pose {_fmt(pose)} is outside the workspace: the arm and rods of chain "
-                    f"{i + 1} cannot reach (its platform joints lie "
-                    f"{math.sqrt(float(e @ e)):.6g} m from its motor axis' centre, arm "
-                    f"{la:.6g} m, rods {lb:.6g} m)",
-                    chain=i + 1,
-                )  # fmt: skip
+                raise _out_of_reach(pose, i, float(e @ e), la, lb)
             delta, half = math.atan2(e_z, e_u), math.acos(k / rho)
             roots = (-delta + half, -delta - half)
             theta = max(roots, key=lambda t: abs(g.base_radius + la * math.cos(t)))
@@ -100,13 +105,7 @@ class RotaryDeltaKinematics:
         out_of_reach |= rho <= 0.0
         if out_of_reach.any():
             n, i = (int(j) for j in np.argwhere(out_of_reach)[0])
-            raise UnreachablePoseError(
-                f"pose {_fmt(poses[n])} is outside the workspace: the arm and rods of chain "
-                f"{i + 1} cannot reach (its platform joints lie "
-                f"{math.sqrt(float(e[n, i] @ e[n, i])):.6g} m from its motor axis' centre, arm "
-                f"{la:.6g} m, rods {lb:.6g} m)",
-                chain=i + 1,
-            )  # fmt: skip
+            raise _out_of_reach(poses[n], i, float(e[n, i] @ e[n, i]), la, lb)
         delta, half = np.arctan2(e_z, e_u), np.arccos(k / rho)
         roots = np.stack((half - delta, -delta - half))  # (2, n, 3)
         reach = np.abs(g.base_radius + la * np.cos(roots))
