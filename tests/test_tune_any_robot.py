@@ -323,3 +323,23 @@ def test_cli_tunes_the_rotary_delta_with_flexible_arms(tmp_path):
     modes = modal_summary(coupled_linear_model(CoupledSystem(written, "position"), HOME))
     assert np.all(modes.real_poles < 0.0)
     assert np.min(modes.damping_ratios) >= TuningLimits().min_damping * (1 - LIMIT_TOL)
+
+
+def test_extra_starts_follow_the_robots_own_gains(problem):
+    """The extra SLSQP starts of the rotary Delta are the paper's spread about its own gains.
+
+    The factors reproduce the paper's absolute starts from its default gains
+    (10 000, 2, 0.02) to round-off.
+    """
+    from pinflex.tuning import optimize
+
+    paper = (10000.0, 2.0, 0.02)
+    for absolute, factors in zip(optimize.DEFAULT_STARTS, optimize.START_FACTORS, strict=True):
+        assert [g * f for g, f in zip(paper, factors, strict=True)] == pytest.approx(
+            absolute, rel=1e-12)
+    gains = problem.start_gains
+    assert gains == pytest.approx((4000.0, 1.0, 0.01))  # the rotary Delta's spec gains
+    starts = optimize.default_starts(problem)
+    assert len(starts) == len(optimize.START_FACTORS)
+    for start, fac in zip(starts, optimize.START_FACTORS, strict=True):
+        assert start == pytest.approx([g * f for g, f in zip(gains, fac, strict=True)])

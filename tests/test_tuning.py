@@ -347,3 +347,10 @@ def test_tuned_gains_on_the_nonlinear_move(practitioner):
     check = _move_check(DeltaParameters(), res.tuned.gains)
     assert check["within_limits"], check
     assert 0.0 < check["peak_voltage_v"] <= check["voltage_limit_v"]
+
+
+def test_extra_starts_of_the_paper_robot_are_the_absolute_ones(problem):
+    """On the paper's kind the extra SLSQP starts are DEFAULT_STARTS themselves."""
+    from pinflex.tuning import optimize
+
+    assert optimize.default_starts(problem) == optimize.DEFAULT_STARTS

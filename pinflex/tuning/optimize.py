@@ -126,6 +126,12 @@ DEFAULT_STARTS = ((1e5, 0.05, 1e-3), (3e4, 0.1, 3e-3))
 """Extra SLSQP starts (k_pp, k_pv, T_iv) spread over the default box (the problem has
 several local optima: from the paper's gains alone SLSQP stops at a narrower one)."""
 
+START_FACTORS = ((10.0, 0.025, 0.05), (3.0, 0.05, 0.15))
+"""The extra starts of a robot other than the paper's, as factors on its own gains: the
+same spread as :data:`DEFAULT_STARTS` about the paper's default gains (10 000, 2, 0.02)
+(absolute starts in the linear Delta's units land far off another robot's gains: on the
+rotary Delta they end infeasible, and cost half of a tuning run)."""
+
 DAMPING_MODES = 6
 """Smallest damping ratios per pose handed to the optimiser as constraints."""
 
@@ -508,6 +514,19 @@ def _rank(res: scipy.optimize.OptimizeResult) -> tuple[int, float]:
     return (0, float(res.fun)) if feasible else (1, -res.worst)
 
 
+def default_starts(problem: TuningProblem) -> tuple[tuple[float, ...], ...]:
+    """The extra SLSQP starts of a tuning problem.
+
+    :data:`DEFAULT_STARTS` on the paper's kind, else :data:`START_FACTORS` on the
+    robot's own gains.
+    """
+    if is_paper_robot(problem.params):
+        return DEFAULT_STARTS
+    gains = problem.start_gains
+    return tuple(tuple(g * f for g, f in zip(gains, factors, strict=True))
+                 for factors in START_FACTORS)
+
+
 def is_paper_robot(params: object) -> bool:
     """Whether a robot file is of the paper's kind (:data:`PAPER_KIND`).
 
@@ -535,7 +554,7 @@ def tune(problem: TuningProblem, starts: Sequence[Sequence[float]] | None = None
     Args:
         problem: the tuning problem.
         starts: (k_pp, k_pv, T_iv) sets to start from (default: the robot's gains and
-            :data:`DEFAULT_STARTS`), clipped into the bounds.
+            :func:`default_starts`), clipped into the bounds.
         maxiter: SLSQP iteration limit per run.
         progress: called with one line after every SLSQP run (a long tuning shows
             where it is).
@@ -548,7 +567,7 @@ def tune(problem: TuningProblem, starts: Sequence[Sequence[float]] | None = None
     """
     t0 = time.perf_counter()
     if starts is None:
-        starts = (problem.start_gains, *DEFAULT_STARTS)
+        starts = (problem.start_gains, *default_starts(problem))
     lb = problem.bounds.log_bounds()
     lower, upper = [b[0] for b in lb], [b[1] for b in lb]
     x_starts: list[np.ndarray] = []
