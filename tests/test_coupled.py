@@ -4,6 +4,7 @@ import casadi as ca
 import numpy as np
 import pytest
 import scipy.signal
+from linearization_checks import manifold_difference_error
 
 from pinflex.coupled.linearization import (
     coupled_linear_model,
@@ -68,16 +69,8 @@ def test_linearization_matches_central_differences(delta):
     """The linear model's A equals central differences along the manifold directions."""
     cs = CoupledSystem(delta, "position")
     op = cs.operating_point(POSE)
-    lm = coupled_linear_model(cs, op=op)
-    tr = manifold_basis(cs, op).transform
-    h = 1e-7  # along unit manifold directions: m, rad, A, V s (truncation ~h^2: 8e-9)
-    fd = np.zeros((cs.n_states, tr.shape[1]))
-    for k in range(tr.shape[1]):
-        step = h * tr[:, k]
-        fd[:, k] = (cs.state_derivative(op.x + step, op.u)
-                    - cs.state_derivative(op.x - step, op.u)) / (2 * h)
-    exact = tr @ lm.A
-    assert np.max(np.abs(fd - exact)) <= FD_REL * np.max(np.abs(exact))
+    # along unit manifold directions: m, rad, A, V s (h = 1e-7, truncation ~h^2: 8e-9)
+    assert manifold_difference_error(cs, op) <= FD_REL
 
 
 def test_open_loop_has_three_free_rotor_modes(delta):

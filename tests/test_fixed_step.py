@@ -8,8 +8,8 @@ import math
 import casadi as ca
 import numpy as np
 import pytest
+from oscillator import rk4_oscillator
 
-from pinflex._rk4 import rk4_step
 from pinflex.cli.main import main
 from pinflex.coupled import fixed_step
 from pinflex.coupled.free_vibration import free_vibration
@@ -148,17 +148,8 @@ def test_rule_resolves_the_output_band_and_keeps_the_rest_stable():
 def test_rk4_amplification_is_what_the_step_does():
     """R(i omega h) in closed form against RK4 run on an oscillator; the stated error bounds."""
     omega, h, steps = 2 * math.pi * 3590.0, 1.0 / (2 * math.pi * 3590.0), 50  # omega h = 1
-
-    def slope(_tau, x):
-        return np.array([x[1], -omega**2 * x[0]])
-
-    x = np.array([1.0, 0.0])
-    for _ in range(steps):
-        x = rk4_step(slope, x, h)
-    # z = x + i v / omega obeys z' = -i omega z: each step multiplies it by conj R(i omega h)
-    phasor = np.conj(fixed_step.rk4_amplification(1j * omega * h)) ** steps
-    np.testing.assert_allclose([x[0], x[1] / omega], [phasor.real, phasor.imag], rtol=0,
-                               atol=1e-13)
+    state, phasor = rk4_oscillator(omega, h, steps)
+    np.testing.assert_allclose(state, [phasor.real, phasor.imag], rtol=0, atol=1e-13)
     assert abs(phasor) < 0.8  # 50 steps at omega h = 1 damp it (0.61 % per radian)
     for omega_h in np.linspace(0.05, fixed_step.MAX_UNRESOLVED_OMEGA_H, 40):
         r = fixed_step.rk4_amplification(1j * omega_h)

@@ -5,8 +5,8 @@ import math
 
 import numpy as np
 import pytest
+from oscillator import rk4_oscillator
 
-from pinflex._rk4 import rk4_step
 from pinflex.cli.main import main
 from pinflex.coupled import fixed_step
 from pinflex.coupled.free_vibration import free_vibration
@@ -46,16 +46,8 @@ def test_damped_amplification_is_what_the_step_does():
     """R(i y) in closed form against RK4 on an oscillator at y = 2.5; |R| <= 1 up to there."""
     omega, steps = 2 * math.pi * 3590.0, 6
     h = fixed_step.MAX_DAMPED_OMEGA_H / omega
-
-    def slope(_tau, x):
-        return np.array([x[1], -omega**2 * x[0]])
-
-    x = np.array([1.0, 0.0])
-    for _ in range(steps):
-        x = rk4_step(slope, x, h)
-    phasor = np.conj(fixed_step.rk4_amplification(1j * omega * h)) ** steps
-    np.testing.assert_allclose([x[0], x[1] / omega], [phasor.real, phasor.imag], rtol=0,
-                               atol=1e-14)
+    state, phasor = rk4_oscillator(omega, h, steps)
+    np.testing.assert_allclose(state, [phasor.real, phasor.imag], rtol=0, atol=1e-14)
     assert abs(phasor) == pytest.approx(0.5082**steps, rel=1e-3)  # half the amplitude a step
     y = np.linspace(1e-3, fixed_step.MAX_DAMPED_OMEGA_H, 2001)
     r = np.abs([fixed_step.rk4_amplification(1j * v) for v in y])

@@ -14,6 +14,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 from fe_rotary_delta import FERotaryDelta, RotaryDeltaSpec
+from linearization_checks import manifold_difference_error
 
 from pinflex.params_rotary import RotaryDeltaParameters
 from pinflex.rotary.robot import RotaryDelta
@@ -140,21 +141,11 @@ def test_viewer_draws_the_arm_bending_and_the_rods_following(robot) -> None:
 
 def test_coupled_linearization_matches_central_differences() -> None:
     """The coupled robot with flexible arms: its exact linearization vs the nonlinear rhs."""
-    from pinflex.coupled.linearization import coupled_linear_model, manifold_basis
     from pinflex.coupled.system import CoupledSystem
 
     cs = CoupledSystem(RotaryDelta(FLEXIBLE), "position")
     op = cs.operating_point(np.array(POSES[1]))
-    lm = coupled_linear_model(cs, op=op)
-    tr = manifold_basis(cs, op).transform
-    h = 1e-7  # along unit manifold directions (truncation ~h^2)
-    fd = np.zeros((cs.n_states, tr.shape[1]))
-    for k in range(tr.shape[1]):
-        step = h * tr[:, k]
-        fd[:, k] = (cs.state_derivative(op.x + step, op.u)
-                    - cs.state_derivative(op.x - step, op.u)) / (2 * h)
-    exact = tr @ lm.A
-    assert np.max(np.abs(fd - exact)) <= 1e-6 * np.max(np.abs(exact))
+    assert manifold_difference_error(cs, op) <= 1e-6  # h = 1e-7 (truncation ~h^2)
 
 
 def test_free_fall_conserves_energy_and_keeps_the_loops_closed() -> None:

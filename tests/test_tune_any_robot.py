@@ -15,6 +15,7 @@ from types import SimpleNamespace
 
 import numpy as np
 import pytest
+from tuning_checks import gradients_checked
 
 from pinflex.cli.main import main
 from pinflex.coupled.linearization import coupled_linear_model
@@ -136,25 +137,7 @@ def test_references_move_the_end_effector_along_z(problem):
 
 def test_gradients_match_central_differences(problem):
     """Exact gradients on the rotary Delta (encoder-fed loops, weighted references)."""
-    jac = problem.constraints_jacobian(GAINS)
-    grad = problem.objective_gradient(GAINS)
-    names = [e.name for e in problem.figures(GAINS)[1]]
-    fd_jac, fd_grad = np.zeros_like(jac), np.zeros(3)
-    for k in range(3):
-        e = np.zeros(3)
-        e[k] = FD_STEP
-        fd_jac[:, k] = (problem.constraints(GAINS + e) - problem.constraints(GAINS - e)) / (
-            2 * FD_STEP)
-        fd_grad[k] = (problem.objective(GAINS + e) - problem.objective(GAINS - e)) / (2 * FD_STEP)
-    assert np.max(np.abs(grad - fd_grad)) <= FD_REL * np.max(np.abs(grad))
-    checked = set()
-    for row in range(jac.shape[0]):
-        scale = np.max(np.abs(jac[row]))
-        if scale == 0.0:  # a margin without a crossover: flat by definition
-            assert np.all(fd_jac[row] == 0.0)
-            continue
-        assert np.max(np.abs(jac[row] - fd_jac[row])) <= FD_REL * scale + FD_ABS, names[row]
-        checked.add(names[row])
+    checked = gradients_checked(problem, GAINS, FD_STEP, FD_REL, FD_ABS)
     assert {"min_damping", "max_peak_ratio", "velocity_phase_margin_deg",
             "position_phase_margin_deg", "position_gain_margin_db", "cascade_ratio",
             "velocity_sensitivity_peak", "position_sensitivity_peak"} <= checked

@@ -8,6 +8,7 @@ import casadi as ca
 import numpy as np
 import pytest
 import scipy.optimize
+from tuning_checks import gradients_checked
 
 from pinflex.cli.main import main
 from pinflex.coupled.linearization import coupled_linear_model, coupled_modes
@@ -93,26 +94,7 @@ def test_gain_loop_is_the_coupled_closed_loop(plant):
 
 def test_gradients_match_central_differences(problem):
     """Exact objective and limit gradients equal central differences to FD_REL + FD_ABS per row."""
-    jac = problem.constraints_jacobian(GAINS)
-    grad = problem.objective_gradient(GAINS)
-    names = [e.name for e in problem.figures(GAINS)[1]]
-    fd_jac = np.zeros_like(jac)
-    fd_grad = np.zeros(3)
-    for k in range(3):
-        e = np.zeros(3)
-        e[k] = FD_STEP
-        fd_jac[:, k] = (problem.constraints(GAINS + e) - problem.constraints(GAINS - e)) / (
-            2 * FD_STEP)
-        fd_grad[k] = (problem.objective(GAINS + e) - problem.objective(GAINS - e)) / (2 * FD_STEP)
-    assert np.max(np.abs(grad - fd_grad)) <= FD_REL * np.max(np.abs(grad))
-    checked = set()
-    for row in range(jac.shape[0]):
-        scale = np.max(np.abs(jac[row]))
-        if scale == 0.0:  # a margin without a crossover: flat by definition
-            assert np.all(fd_jac[row] == 0.0)
-            continue
-        assert np.max(np.abs(jac[row] - fd_jac[row])) <= FD_REL * scale + FD_ABS, names[row]
-        checked.add(names[row])
+    checked = gradients_checked(problem, GAINS, FD_STEP, FD_REL, FD_ABS)
     assert checked == {"min_damping", "max_peak_ratio", "velocity_phase_margin_deg",
                        "position_phase_margin_deg", "position_gain_margin_db",
                        "velocity_sensitivity_peak", "position_sensitivity_peak",
