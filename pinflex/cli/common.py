@@ -13,13 +13,9 @@ from collections.abc import Iterable, Mapping
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from pinflex.exceptions import ConfigError
-
 if TYPE_CHECKING:
     import numpy as np
 
-    from pinflex.params import DeltaParameters
-    from pinflex.params_rotary import DeltaKind
     from pinflex.robot_file import RobotFile
 
 
@@ -77,44 +73,6 @@ def parameters(args: argparse.Namespace) -> RobotFile:
     from pinflex.robot_file import load_robot_file
 
     return load_robot_file(args.config)
-
-
-def linear_delta(args: argparse.Namespace, command: str) -> DeltaParameters:
-    """The robot file of ``--config``, which ``command`` needs to be a linear Delta's.
-
-    Raises:
-        ConfigError: another kind.
-    """
-    from pinflex.params import DeltaParameters
-
-    params = parameters(args)
-    if not isinstance(params, DeltaParameters):
-        raise ConfigError(
-            f"pinflex {command} works on the linear Delta only so far; {args.config} "
-            f"describes a robot of kind {params.kind}", key="robot.kind",
-        )  # fmt: skip
-    return params
-
-
-def delta_kind(args: argparse.Namespace, command: str) -> DeltaKind:
-    """The robot file of ``--config``, which ``command`` needs to be a Delta kind's.
-
-    (Its keys are varied by dotted name, which a ``[robot] urdf`` file does not have.)
-
-    Raises:
-        ConfigError: a URDF robot.
-    """
-    from pinflex.params import DeltaParameters
-    from pinflex.params_rotary import RotaryDeltaParameters
-
-    params = parameters(args)
-    if not isinstance(params, (DeltaParameters, RotaryDeltaParameters)):
-        raise ConfigError(
-            f"pinflex {command} varies robot-file keys: it works on the linear_delta and "
-            f"rotary_delta kinds; {args.config} describes a {params.kind} robot",
-            key="robot.urdf",
-        )  # fmt: skip
-    return params
 
 
 def home_pose(params: RobotFile) -> list[float]:
@@ -207,18 +165,3 @@ def move_poses(args: argparse.Namespace, home: Iterable[float]) -> tuple[list[fl
     target = ([h + d for h, d in zip(at, MOVE_OFFSET, strict=True)] if args.target is None
               else list(args.target))
     return start, target
-
-
-def home_of(params: Any) -> list[float]:
-    """The home pose [m] of a robot file of any kind (a linear Delta's: the origin)."""
-    from pinflex.params import DeltaParameters
-
-    if isinstance(params, DeltaParameters):
-        return [0.0, 0.0, 0.0]
-    home = getattr(params, "home_pose", None)
-    if home is None:
-        from pinflex.flexible.robot import robot_of
-
-        home = robot_of(params).home_pose
-    return [float(v) for v in home]
-

@@ -13,7 +13,7 @@ from pinflex.cli.common import (
     add_move_poses,
     emit,
     fmt,
-    home_of,
+    home_pose,
     move_poses,
     parameters,
 )
@@ -144,7 +144,7 @@ def _move(params, args):
 
     if args.trajectory is not None:
         return _trajectory(args.trajectory, params)
-    start, target = move_poses(args, home_of(params))
+    start, target = move_poses(args, home_pose(params))
     return PointToPoint(start, target, args.duration, args.law, params=params)
 
 
