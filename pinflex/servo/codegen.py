@@ -17,7 +17,7 @@ import casadi as ca
 from pinflex.exceptions import ConfigError
 from pinflex.params_rotary import DeltaKind
 from pinflex.rigid.model import ActuatedJoint
-from pinflex.servo.control import Block, cascade, cascade_from_parameters
+from pinflex.servo.control import Block, cascade
 from pinflex.servo.drives import ServoDrive
 from pinflex.servo.names import DEFAULT_NAME
 
@@ -95,14 +95,9 @@ def servo_functions(
         controller: a cascade to use instead of the robot file's (inputs
             ``position_ref, slider_position, motor_speed``, output ``voltage``).
     """
-    if isinstance(params, ChainServo):
-        chain = params
-        ctrl = controller if controller is not None else chain.controller(saturation)
-        drive = chain.drive
-    else:  # the robot file's cascade, as the coupled system builds it
-        ctrl = controller if controller is not None else cascade_from_parameters(params,
-                                                                                 saturation)
-        drive = ServoDrive.from_parameters(params)
+    chain = _chain(params)
+    ctrl = controller if controller is not None else chain.controller(saturation)
+    drive = chain.drive
     expected = ("position_ref", "slider_position", "motor_speed")
     if tuple(ctrl.input_names) != expected or ctrl.output_names[:1] != ("voltage",):
         raise ConfigError(
