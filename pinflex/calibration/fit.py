@@ -293,8 +293,7 @@ def _pencil(params: RobotFile, pose: np.ndarray | None) -> _Pencil:
     eq = robot.equilibrium(robot.home_pose if pose is None else pose)
     modes = robot.mechanical_modes
     mass, stiff, _, jac = modes.matrices(eq)
-    terms = eq.terms if eq.terms is not None else modes.static(eq.q, eq.eta,
-                                                               eq.constraint_forces)
+    terms = modes.terms_at(eq)
     z_row = np.zeros(mass.shape[0])  # the end effector's z displacement per coordinate
     z_row[: modes.mech.nx] = terms.position_jacobian[2]
     return _Pencil(mass, stiff, jac, z_row, robot, eq)

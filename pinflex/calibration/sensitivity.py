@@ -170,8 +170,7 @@ class ExactSensitivity:
         self._static_fwd = self._static.forward(1)
         eq = equilibrium
         self._nominal = self._static(eq.q, eq.eta, eq.constraint_forces)
-        self.terms: StaticTerms = eq.terms if eq.terms is not None else modes.static(
-            eq.q, eq.eta, eq.constraint_forces)
+        self.terms: StaticTerms = modes.terms_at(eq)
         self.mass, self.stiffness, _, self.jacobian = modes.matrices(eq)
         self.nv, self.nx, self.n_act = mech.nv, mech.nx, modes.n_act
         self.n = self.nx + self.n_act

@@ -31,7 +31,6 @@ import numpy as np
 
 from pinflex._display import modes_html, short_repr, span, vector
 from pinflex.coupled.system import MEASURED, CoupledSystem, OperatingPoint
-from pinflex.flexible.potential import StaticTerms
 from pinflex.linear.analysis import modal_summary
 from pinflex.linear.model import LinearModel
 from pinflex.linear.nullspace import null_space
@@ -184,23 +183,11 @@ def _add_plant_inputs(cs: CoupledSystem, op: OperatingPoint, red: _Reduced, a: n
     if cs.robot.platform_v is not None:  # the end effector on world x, y, z joints: J^T f = f
         e_plat[cs.robot.platform_v[:3], np.arange(3)] = 1.0
     else:
-        e_plat[:nx] = _static_terms(cs, op).position_jacobian.T
+        e_plat[:nx] = cs.robot.mechanical_modes.terms_at(op.mechanical).position_jacobian.T
     g_rotor = red.minv @ red.null.T @ e_rotor
     a[np.ix_(red.i_rd, red.i_cur)] = g_rotor * _drive_constants(cs, "torque_constant")
     b[np.ix_(red.i_rd, i_load)] = g_rotor
     b[np.ix_(red.i_rd, i_force)] = red.minv @ red.null.T @ e_plat
-
-
-def _static_terms(cs: CoupledSystem, op: OperatingPoint) -> StaticTerms:
-    """The static terms at the operating point.
-
-    The equilibrium's own (evaluated at the same q, eta, lambda when it converged),
-    else evaluated now.
-    """
-    eq = op.mechanical
-    if eq.terms is not None:
-        return eq.terms
-    return cs.robot.mechanical_modes.static(eq.q, eq.eta, eq.constraint_forces)
 
 
 def _drive_constants(cs: CoupledSystem, key: str) -> np.ndarray:
@@ -286,7 +273,7 @@ def _outputs(
 ) -> tuple[np.ndarray, np.ndarray]:
     """C and D in the order of ``cs.output_names``."""
     nx, na, n_s = cs.nx, red.na, red.n_s
-    terms = _static_terms(cs, op)
+    terms = cs.robot.mechanical_modes.terms_at(op.mechanical)
     pos_j = np.zeros((3, nx + na))
     pos_j[:, :nx] = terms.position_jacobian
     plat = np.zeros((3, n_s))

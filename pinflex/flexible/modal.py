@@ -187,6 +187,15 @@ class MechanicalModes:
             f"(force residual {norm:.3g} N)"
         )
 
+    def terms_at(self, eq: Equilibrium) -> StaticTerms:
+        """The static terms at an equilibrium.
+
+        Its own (evaluated at the same q, eta, lambda when it converged), else evaluated now.
+        """
+        if eq.terms is not None:
+            return eq.terms
+        return self.static(eq.q, eq.eta, eq.constraint_forces)
+
     def static_kkt(self, terms: StaticTerms, held: bool) -> np.ndarray:
         """Jacobian of the static balance in (dx, dlambda[, df]) (the Newton matrix).
 
@@ -212,9 +221,7 @@ class MechanicalModes:
         n = nx + na
         zeros_v, zeros_f = np.zeros(mech.nv), np.zeros(mech.nf)
         mass_x = mech.mass_matrix(eq.q, eq.eta)
-        terms = eq.terms
-        if terms is None:
-            terms = self.static(eq.q, eq.eta, eq.constraint_forces)
+        terms = self.terms_at(eq)
         mass = np.zeros((n, n))
         stiff = np.zeros((n, n))
         damp = np.zeros((n, n))
