@@ -300,16 +300,6 @@ def _limit(value: float | None) -> str:
     return "none stated" if value is None else f"{value:g}"
 
 
-def _drive_limit(cs, params, key: str) -> float | None:
-    """The smallest ``key`` of the actuators' drives, else the robot file's [drive] (None)."""
-    values = [a.drive.get(key) for a in cs.robot.robot.actuated]
-    if all(v is not None for v in values):
-        return float(min(values))
-    table = getattr(params, "drive", None)
-    value = table.get(key) if isinstance(table, dict) else getattr(table, key, None)
-    return None if value is None else float(value)
-
-
 def _move_check(params, gains: dict[str, float]) -> dict[str, Any]:
     """The default point_to_point move with the gains, on the nonlinear model (RK4).
 
@@ -318,6 +308,7 @@ def _move_check(params, gains: dict[str, float]) -> dict[str, Any]:
     file give no ``max_current`` or ``max_motor_speed``) is reported as None, not judged.
     """
     from pinflex.coupled.system import CoupledSystem
+    from pinflex.motion.planning import drive_limit
     from pinflex.motion.shaping import verify_move
     from pinflex.motion.trajectories import trajectory_by_name
     from pinflex.tuning.optimize import tuned_parameters
@@ -325,7 +316,7 @@ def _move_check(params, gains: dict[str, float]) -> dict[str, Any]:
     tuned = tuned_parameters(params, gains)
     cs = CoupledSystem(tuned, "position")
     check, _ = verify_move(cs, trajectory_by_name("point_to_point", cs.robot))
-    limits = {key: _drive_limit(cs, tuned, key)
+    limits = {key: drive_limit(cs, key)
               for key in ("supply_voltage", "max_current", "max_motor_speed")}
     peaks = {"supply_voltage": check.peak_voltage, "max_current": check.peak_current,
              "max_motor_speed": check.peak_motor_speed}

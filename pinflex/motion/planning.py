@@ -72,8 +72,9 @@ from __future__ import annotations
 import logging
 import math
 import time
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
+from typing import TypeVar
 
 import casadi as ca
 import numpy as np
@@ -96,6 +97,8 @@ from pinflex.motion.shaping import (
 from pinflex.motion.trajectories import Trajectory, Vectors
 
 log = logging.getLogger(__name__)
+
+M = TypeVar("M")
 
 PATH_POSES = (0.0, 0.5, 1.0)
 """Path parameters of the poses whose linear models the optimiser uses."""
@@ -205,15 +208,37 @@ class MotionLimits:
         Raises:
             ConfigError: the robot has no ``[drive]`` section with the limits.
         """
-        d = getattr(cs.params, "drive", None)
-        if d is None:
-            raise ConfigError("the robot file has no [drive] supply_voltage, max_current and "
-                              "max_motor_speed: a planned move needs them", key="drive")
-        return cls(d.supply_voltage, d.max_current, d.max_motor_speed, residual_m, rod_bending_m)
+        values = [drive_limit(cs, key) for key in DRIVE_LIMIT_KEYS]
+        if any(v is None for v in values):
+            missing = [k for k, v in zip(DRIVE_LIMIT_KEYS, values, strict=True) if v is None]
+            raise ConfigError(f"the robot file has no [drive] {', '.join(missing)}: a planned "
+                              "move needs supply_voltage, max_current and max_motor_speed",
+                              key="drive")
+        voltage, current, speed = (float(v) for v in values)  # type: ignore[arg-type]
+        return cls(voltage, current, speed, residual_m, rod_bending_m)
 
     def value(self, key: str) -> float:
         """The limit of one key of :data:`LIMIT_KEYS`."""
         return float(getattr(self, key))
+
+
+DRIVE_LIMIT_KEYS = ("supply_voltage", "max_current", "max_motor_speed")
+"""The drive keys of the actuator limits (robot file ``[drive]``, or a URDF actuator's)."""
+
+
+def drive_limit(cs: CoupledSystem, key: str) -> float | None:
+    """The smallest ``key`` of the actuators' drives, else the robot file's ``[drive]`` one.
+
+    A URDF robot's actuators carry their extension's drive (with the robot file's
+    overrides); a key none states is None.
+    """
+    robot = getattr(cs.robot, "robot", None)
+    values = [a.drive.get(key) for a in getattr(robot, "actuated", ())]
+    if values and all(v is not None for v in values):
+        return float(min(values))
+    table = getattr(cs.params, "drive", None)
+    value = table.get(key) if isinstance(table, dict) else getattr(table, key, None)
+    return None if value is None else float(value)
 
 
 LIMIT_KEYS = ("voltage_v", "current_a", "motor_speed_rad_s", "rod_bending_m")
@@ -903,6 +928,52 @@ def plan_move(cs: CoupledSystem, start: Sequence[float], target: Sequence[float]
     return MovePlanner(cs, start, target, limits, intervals, spread).plan(guess)
 
 
+def least_passing_time(measure: Callable[[float], M], passes: Callable[[M], bool],
+                       t_min: float, t_max: float, scan: int = SCURVE_SCAN,
+                       rtol: float = TIME_RTOL) -> tuple[float, M] | None:
+    """The least time whose measure passes, for a measure not monotone in the time.
+
+    ``scan`` times spaced geometrically over ``[t_min, t_max]`` are measured; the
+    first that passes and the one before it bracket the answer, which is bisected to
+    ``rtol`` (keeping a passing upper end). The S-curve searches of
+    :func:`shortest_scurve` and :func:`pinflex.motion.cycle.shortest_scurve_cycle`.
+
+    Args:
+        measure: the figures of a time [s].
+        passes: whether figures are within the bound.
+        t_min: the shortest time scanned [s], ``0 < t_min < t_max``.
+        t_max: the longest time scanned [s].
+        scan: scanned times (at least 2).
+        rtol: relative width of the final bracket.
+
+    Returns:
+        The least passing time found [s] and its figures, or None when no scanned
+        time passes.
+    """
+    whole_number("scan", scan, minimum=2)
+    if not 0.0 < t_min < t_max:
+        raise ConfigError(f"t_min = {t_min!r}, t_max = {t_max!r}: need 0 < t_min < t_max [s]",
+                          key="t_min")
+    found, lo = None, 0.0
+    for duration in np.geomspace(t_min, t_max, scan):
+        figures = measure(float(duration))
+        if passes(figures):
+            found = (float(duration), figures)
+            break
+        lo = float(duration)
+    if found is None:
+        return None
+    hi, best = found
+    while lo > 0.0 and hi - lo > rtol * hi:
+        mid = 0.5 * (lo + hi)
+        figures = measure(mid)
+        if passes(figures):
+            hi, best = mid, figures
+        else:
+            lo = mid
+    return hi, best
+
+
 def shortest_scurve(cs: CoupledSystem, start: Sequence[float] | np.ndarray,
                     target: Sequence[float] | np.ndarray,
                     residual_m: float, t_min: float = 0.02, t_max: float = 1.0,
@@ -913,7 +984,7 @@ def shortest_scurve(cs: CoupledSystem, start: Sequence[float] | np.ndarray,
     The residual of an S-curve is not monotone in its time (its spectrum has nulls),
     so ``scan`` times spaced geometrically over ``[t_min, t_max]`` are simulated on the
     nonlinear model (:func:`~pinflex.motion.shaping.verify_move`) and the first
-    bracket is bisected to ``rtol``.
+    bracket is bisected to ``rtol`` (:func:`least_passing_time`).
 
     Returns:
         ``duration_s`` (NaN when none up to ``t_max``), ``residual_m``,
@@ -923,38 +994,22 @@ def shortest_scurve(cs: CoupledSystem, start: Sequence[float] | np.ndarray,
     from pinflex.motion.trajectories import PointToPoint
 
     positive("residual_m", residual_m)
-    whole_number("scan", scan, minimum=2)
-    if not 0.0 < t_min < t_max:
-        raise ConfigError(f"t_min = {t_min!r}, t_max = {t_max!r}: need 0 < t_min < t_max [s]",
-                          key="t_min")
 
     def measure(duration: float) -> MoveCheck:
         return verify_move(cs, PointToPoint(start, target, duration, "scurve"), window)[0]
 
-    found, lo = None, 0.0
-    for duration in np.geomspace(t_min, t_max, scan):
-        check = measure(float(duration))
-        if check.residual_vibration <= residual_m:
-            found = (float(duration), check)
-            break
-        lo = float(duration)
+    found = least_passing_time(measure, lambda c: c.residual_vibration <= residual_m,
+                               t_min, t_max, scan, rtol)
     if found is None:
         return {"duration_s": math.nan, "residual_m": math.nan, "peak_current_a": math.nan,
                 "peak_voltage_v": math.nan, "peak_motor_speed_rad_s": math.nan,
                 "searched_up_to_s": t_max}
     hi, best = found
-    while lo > 0.0 and hi - lo > rtol * hi:
-        mid = 0.5 * (lo + hi)
-        check = measure(mid)
-        if check.residual_vibration <= residual_m:
-            hi, best = mid, check
-        else:
-            lo = mid
     return {"duration_s": hi, "residual_m": best.residual_vibration,
             "peak_current_a": best.peak_current, "peak_voltage_v": best.peak_voltage,
             "peak_motor_speed_rad_s": best.peak_motor_speed, "searched_up_to_s": t_max}
 
 
-__all__ = ["DEFAULT_INTERVALS", "DEFAULT_SPREAD", "LIMIT_KEYS", "PATH_POSES", "ActuatorPath",
-           "MotionLimits", "MovePlanner", "PlannedMove", "PlannedTrajectory", "command_map",
-           "plan_move", "shortest_scurve"]
+__all__ = ["DEFAULT_INTERVALS", "DEFAULT_SPREAD", "DRIVE_LIMIT_KEYS", "LIMIT_KEYS", "PATH_POSES",
+           "ActuatorPath", "MotionLimits", "MovePlanner", "PlannedMove", "PlannedTrajectory",
+           "command_map", "drive_limit", "least_passing_time", "plan_move", "shortest_scurve"]
