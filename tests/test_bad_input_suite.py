@@ -233,6 +233,13 @@ def _bad_options(tmp: Path, rng: np.random.Generator) -> list[list[str]]:
         ["shape", "--move-only", "--no-verify", "--effector-masses", "--duration", "{n}"],
         ["plan", "--intervals", "{n}"],
         ["plan", "--solver", "{w}"],
+        ["plan", "--cycle", "--dwell-place", "{n}", "--intervals", "2"],
+        ["plan", "--cycle", "--dwell-pick", "{n}", "--intervals", "2"],
+        ["plan", "--cycle", "--lift", "{n}", "--intervals", "2"],
+        ["plan", "--cycle", "--pick", "{n}", "0", "0", "--place", "0.03", "0", "0",
+         "--intervals", "2"],
+        ["plan", "--cycle", "--start", "{n}", "0", "0"],
+        ["plan", "--pick", "{n}", "0", "0", "--place", "0.03", "0", "0"],
         ["shape", "--move-only", "--no-verify", "--effector-masses", "--tolerance", "{n}",
          "--target", "0.03", "{n}", "0"],
     ]

@@ -31,6 +31,7 @@ from pinflex.motion.cycle import (
     plan_cycle,
     scurve_cycle,
     shortest_scurve_cycle,
+    within_drive,
 )
 from pinflex.motion.planning import MotionLimits
 from pinflex.motion.shaping import grid_duration, settle_delay, verify_move, window_measures
@@ -157,8 +158,8 @@ def test_an_exceeded_stop_cuts_the_moves_into_it(printer, cycle, limits, simulat
     assert [o.residual_m < limits.residual_m for o in out] == [True] * 3 + [False] * 3
     assert out[0].residual_m == pytest.approx(0.97 / 2.0 * limits.residual_m)
     assert all(o.voltage_v == limits.voltage_v for o in out)  # no peak above its limit
-    low = MotionLimits(0.5 * cycle.measured()["voltage_v"], limits.current_a, limits.motor_speed_rad_s,
-                       limits.residual_m)
+    low = MotionLimits(0.5 * cycle.measured()["voltage_v"], limits.current_a,
+                       limits.motor_speed_rad_s, limits.residual_m)
     out = _tightened(printer, low, [low] * 6, {"residual_place_m": 0.5, "residual_pick_m": 0.5},
                      cycle.trajectory, res)
     assert any(o.voltage_v < low.voltage_v for o in out)
@@ -176,7 +177,7 @@ def test_planned_cycle_beats_the_scurve_cycle_of_the_same_bound(printer, cycle):
     assert sum(scurve["segments_s"]) + dwells == pytest.approx(
         scurve["cycle_time_s"], rel=1e-12)
     assert cycle.cycle_time <= 0.75 * scurve["cycle_time_s"]
-    result, text = cycle_report(cycle, scurve)
+    result, text = cycle_report(cycle, (scurve, scurve))
     data = json.loads(json_text(result))
     assert data["cycle_time_s"] == pytest.approx(cycle.cycle_time)
     assert {"segments", "measured", "scurve", "corners", "history"} <= set(data)
@@ -236,3 +237,14 @@ def test_cli_urdf_robot_needs_pick_and_place(capsys, tmp_path):
     status = main(["plan", "--config", str(robot), "--cycle"])
     err = capsys.readouterr().err.strip().splitlines()[-1]
     assert status == 2 and "pick" in err, err
+
+
+def test_within_drive_refuses_a_clipped_voltage_and_an_exceeded_limit(limits):
+    """The S-curve's drive rule: below U_max (the model clips there), within the others."""
+    ok = {"voltage_v": 0.9 * limits.voltage_v, "current_a": 0.5 * limits.current_a,
+          "motor_speed_rad_s": 0.5 * limits.motor_speed_rad_s, "rod_bending_m": float("nan")}
+    assert within_drive(ok, limits)
+    assert not within_drive({**ok, "voltage_v": limits.voltage_v}, limits)
+    assert not within_drive({**ok, "current_a": 1.001 * limits.current_a}, limits)
+    assert not within_drive({**ok, "motor_speed_rad_s": 1.001 * limits.motor_speed_rad_s},
+                            limits)

@@ -55,7 +55,8 @@ is the six move times and the dwells; "met" says whether the cycle's measured
 figures are within every limit (a move whose own rest-to-rest check still misses
 its corner's bound is marked with *). With --compare the shortest S-curve cycle
 (the pick_and_place trajectory's, law scurve, no blending, the same dwells)
-whose residuals at pick and place are within --residual is searched for.
+whose residuals at pick and place are within --residual is searched for, and the
+shortest that also keeps the drive's limits (the S-curve knows none of them).
 
 Exit status 2 for bad input (an unreachable pose, a bound <= 0, limits that leave
 no move); 1 when the planned move (or cycle) still exceeds a limit after the last
@@ -70,8 +71,10 @@ dwell_pick_s, limits, measured (residual_place_m, residual_pick_m, voltage_v,
 current_a, motor_speed_rad_s, rod_bending_m), segments (per move: name, start,
 target, begins_s, duration_s, met, rounds, solves, measured on its own
 rest-to-rest simulation, path_deviation_m, knots_s, jerks), rounds, seconds,
-history, scurve (with --compare: cycle_time_s, motion_time_s, segments_s, its
-measured figures, searched_up_to_s).
+history, scurve (with --compare: the shortest S-curve cycle within --residual at
+pick and place: cycle_time_s, motion_time_s, segments_s, its measured figures,
+searched_up_to_s), scurve_within_drive (the same, also within the drive's current,
+speed and rod-bending limits with its voltage below U_max).
 """
 
 
@@ -210,20 +213,32 @@ def _run_cycle(args: argparse.Namespace, cs, limits) -> int:
     cycle = plan_cycle(cs, limits, args.pick, args.place, dwell_place=args.dwell_place,
                        dwell_pick=args.dwell_pick, intervals=args.intervals,
                        spread=args.spread, window=args.window, solver=args.solver, **lift)
-    scurve = None
+    scurves = None
     if args.compare:
         motion = cycle.cycle_time - cycle.dwell_place_s - cycle.dwell_pick_s
-        scurve = shortest_scurve_cycle(cs, cycle.corners, limits.residual_m,
-                                       SCURVE_SPAN[0] * motion, SCURVE_SPAN[1] * motion,
-                                       dwell_place=args.dwell_place,
-                                       dwell_pick=args.dwell_pick, window=args.window)
-    result, text = cycle_report(cycle, scurve)
+        dwells = {"dwell_place": args.dwell_place, "dwell_pick": args.dwell_pick,
+                  "window": args.window}
+        bound_only = shortest_scurve_cycle(cs, cycle.corners, limits.residual_m,
+                                           SCURVE_SPAN[0] * motion, SCURVE_SPAN[1] * motion,
+                                           **dwells)
+        # within the drive's limits too: never shorter than within the bound alone
+        first = bound_only["motion_time_s"]
+        drive = (shortest_scurve_cycle(cs, cycle.corners, limits.residual_m, first,
+                                       max(SCURVE_SPAN[1] * motion, 2.0 * first),
+                                       limits=limits, **dwells)
+                 if math.isfinite(first) else bound_only)
+        scurves = (bound_only, drive)
+    result, text = cycle_report(cycle, scurves)
     emit(args, result, text)
     return 0 if cycle.met else 1
 
 
-def cycle_report(cycle, scurve: dict | None = None) -> tuple[dict, str]:
-    """The JSON object and the text of a planned cycle (and its S-curve comparison)."""
+def cycle_report(cycle, scurves: tuple[dict, dict] | None = None) -> tuple[dict, str]:
+    """The JSON object and the text of a planned cycle (and its S-curve comparison).
+
+    ``scurves``: the shortest S-curve cycles within the residual bound, and within it and
+    the drive's limits (:func:`~pinflex.motion.cycle.shortest_scurve_cycle`).
+    """
     limits, measured = cycle.limits, cycle.measured()
     segments = [{"name": s.name, "start": s.move.trajectory.actuator_path.start,
                  "target": s.move.trajectory.actuator_path.target, "begins_s": s.begins_s,
@@ -260,16 +275,19 @@ def cycle_report(cycle, scurve: dict | None = None) -> tuple[dict, str]:
             f"current {measured['current_a']:.4g} A (limit {limits.current_a:g}), "
             f"motor speed {measured['motor_speed_rad_s']:.4g} rad/s "
             f"(limit {limits.motor_speed_rad_s:g})"]
-    if scurve is not None:
-        result["scurve"] = scurve
-        if math.isfinite(scurve["cycle_time_s"]):
-            saved = 100.0 * (1.0 - cycle.cycle_time / scurve["cycle_time_s"])
-            clipped = (" (its drive saturates: peak voltage at U_max)"
-                       if scurve["voltage_v"] >= (1.0 - 1e-9) * limits.voltage_v else "")
-            text.append(f"  shortest S-curve cycle within the bound at pick and place: "
-                        f"{1e3 * scurve['cycle_time_s']:.4g} ms{clipped}: the plan takes "
-                        f"{saved:.3g} % less time")
-        else:
-            text.append(f"  no S-curve cycle with motion up to {scurve['searched_up_to_s']:.3g}"
-                        " s is within the bound at pick and place")
+    if scurves is not None:
+        result["scurve"], result["scurve_within_drive"] = scurves
+        for scurve, what in zip(scurves, ("within the bound at pick and place",
+                                          "also within the drive's limits"), strict=True):
+            if math.isfinite(scurve["cycle_time_s"]):
+                saved = 100.0 * (1.0 - cycle.cycle_time / scurve["cycle_time_s"])
+                clipped = (" (its drive saturates: peak voltage at U_max)"
+                           if scurve["voltage_v"] >= (1.0 - 1e-9) * limits.voltage_v else "")
+                text.append(f"  shortest S-curve cycle {what}: "
+                            f"{1e3 * scurve['cycle_time_s']:.4g} ms{clipped}, peak current "
+                            f"{scurve['current_a']:.4g} A: the plan takes {saved:.3g} % less "
+                            "time")
+            else:
+                text.append(f"  no S-curve cycle with motion up to "
+                            f"{scurve['searched_up_to_s']:.3g} s is {what}")
     return result, "\n".join(text)

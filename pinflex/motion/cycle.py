@@ -431,6 +431,13 @@ def _tightened(cs: CoupledSystem, limits: MotionLimits, segment_limits: list[Mot
 
 
 # ------------------------------------------------------------------ S-curve
+def within_drive(measured: dict[str, float], limits: MotionLimits) -> bool:
+    """Whether measured peaks keep the drive limits, the voltage below U_max (unclipped)."""
+    return (measured["voltage_v"] < limits.voltage_v
+            and all(not measured[key] > limits.value(key)
+                    for key in ("current_a", "motor_speed_rad_s", "rod_bending_m")))
+
+
 def scurve_cycle(corners: np.ndarray, motion_time: float, dwell_place: float = 0.0,
                  dwell_pick: float = 0.0) -> CycleTrajectory:
     """The S-curve cycle through the corners: ``PickAndPlace(law="scurve", blend=0)``'s moves.
@@ -451,13 +458,16 @@ def scurve_cycle(corners: np.ndarray, motion_time: float, dwell_place: float = 0
 def shortest_scurve_cycle(cs: CoupledSystem, corners: np.ndarray, residual_m: float,
                           t_min: float, t_max: float, *, dwell_place: float = 0.0,
                           dwell_pick: float = 0.0, window: float = DEFAULT_WINDOW_S,
-                          scan: int = SCURVE_SCAN, rtol: float = TIME_RTOL) -> dict[str, Any]:
+                          scan: int = SCURVE_SCAN, rtol: float = TIME_RTOL,
+                          limits: MotionLimits | None = None) -> dict[str, Any]:
     """The shortest S-curve cycle (:func:`scurve_cycle`) within ``residual_m`` at pick and place.
 
     Its six moves' time is searched over ``[t_min, t_max]`` [s] as
     :func:`~pinflex.motion.planning.shortest_scurve` searches a move's
     (:func:`~pinflex.motion.planning.least_passing_time`); the residuals are those
-    of :func:`measure_cycle`.
+    of :func:`measure_cycle`. With ``limits`` the S-curve must also keep the drive's:
+    current, motor speed and rod bending within theirs, and the voltage below U_max
+    (the model's drive clips at U_max, so a peak there is a saturated drive).
 
     Returns:
         ``cycle_time_s`` (the moves and the dwells; NaN when no motion time up to
@@ -474,7 +484,8 @@ def shortest_scurve_cycle(cs: CoupledSystem, corners: np.ndarray, residual_m: fl
         return measure_cycle(cs, traj, window, place_bound=bound)[0]
 
     def passes(check: CycleCheck | None) -> bool:
-        return check is not None and check.pick.residual_vibration <= bound
+        return (check is not None and check.pick.residual_vibration <= bound
+                and (limits is None or within_drive(check.measured(), limits)))
 
     found = least_passing_time(measure, passes, t_min, t_max, scan, rtol)
     if found is None:
@@ -491,4 +502,5 @@ def shortest_scurve_cycle(cs: CoupledSystem, corners: np.ndarray, residual_m: fl
 
 __all__ = ["CORNERS", "CYCLE_ROUNDS", "MAX_DWELL_S", "SCURVE_SPAN", "CycleCheck",
            "CycleSegment", "CycleTrajectory", "PlannedCycle", "check_dwell", "cycle_corners",
-           "measure_cycle", "plan_cycle", "scurve_cycle", "shortest_scurve_cycle"]
+           "measure_cycle", "plan_cycle", "scurve_cycle", "shortest_scurve_cycle",
+           "within_drive"]

@@ -123,9 +123,12 @@ PLAN_MARGIN = 0.9
 """The first round plans to this fraction of the actuator limits: the drive's voltage
 clips at U_max on the simulation, and a clipped drive rings far beyond the model."""
 
-FEASIBILITY_TOL = 1e-7
+FEASIBILITY_TOL = 1e-6
 """Largest violation of a row (each scaled to a largest coefficient of 1) that a solver's
-solution may have to be accepted [-]."""
+solution may have to be accepted [-]. (HiGHS's simplex optimum of the reference robot's
+115.7 mm move across its pick-and-place cycle in 0.8 s missed 1e-7 by 5.6e-7, which
+left the bisection a 1.03 s move where 0.6 s is feasible; 1e-6 of a limit is far below
+what the nonlinear check measures.)"""
 
 MIN_DURATION_S = 1e-3
 """Shortest move time the bisection tries [s] (below it the jerk intervals are shorter
@@ -792,6 +795,7 @@ class MovePlanner:
                            g_mat.indices.tolist())
         lbx = np.full(n_x, -np.inf)
         lbx[n:] = 0.0
+        near = False
         for options in SOLVER_OPTIONS[self.solver]:
             solver = ca.conic("plan", _PLUGIN[self.solver],
                               {"a": a_sp, "h": ca.Sparsity(n_x, n_x)}, options)
@@ -805,8 +809,11 @@ class MovePlanner:
             ok = bool(stats["success"]) and bool(
                 np.all(g >= lba - FEASIBILITY_TOL) and np.all(g <= uba + FEASIBILITY_TOL)
                 and np.all(sol >= lbx - FEASIBILITY_TOL))
-            if ok or "nfeasible" in str(stats.get("return_status")):
+            if ok or ("nfeasible" in str(stats.get("return_status")) and not near):
                 break  # solved, or proven infeasible; otherwise the next strategy
+            # an optimum just outside the rows makes a later "infeasible" a numerical verdict
+            # (HiGHS's interior point refuted IPOPT-feasible moves so), not a proof
+            near = near or bool(stats["success"])
         worst, col = 0.0, n
         for _, _, weight in terms:
             worst = max(worst, float(np.sum(sol[col:col + weight.size])))
