@@ -245,6 +245,8 @@ def test_within_drive_refuses_a_clipped_voltage_and_an_exceeded_limit(limits):
           "motor_speed_rad_s": 0.5 * limits.motor_speed_rad_s, "rod_bending_m": float("nan")}
     assert within_drive(ok, limits)
     assert not within_drive({**ok, "voltage_v": limits.voltage_v}, limits)
+    # the clip's rounding: 24 V as the simulation reports a clipped drive
+    assert not within_drive({**ok, "voltage_v": limits.voltage_v * (1.0 - 1e-15)}, limits)
     assert not within_drive({**ok, "current_a": 1.001 * limits.current_a}, limits)
     assert not within_drive({**ok, "motor_speed_rad_s": 1.001 * limits.motor_speed_rad_s},
                             limits)

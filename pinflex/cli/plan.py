@@ -239,6 +239,8 @@ def cycle_report(cycle, scurves: tuple[dict, dict] | None = None) -> tuple[dict,
     ``scurves``: the shortest S-curve cycles within the residual bound, and within it and
     the drive's limits (:func:`~pinflex.motion.cycle.shortest_scurve_cycle`).
     """
+    from pinflex.motion.cycle import CLIP_RTOL
+
     limits, measured = cycle.limits, cycle.measured()
     segments = [{"name": s.name, "start": s.move.trajectory.actuator_path.start,
                  "target": s.move.trajectory.actuator_path.target, "begins_s": s.begins_s,
@@ -282,7 +284,8 @@ def cycle_report(cycle, scurves: tuple[dict, dict] | None = None) -> tuple[dict,
             if math.isfinite(scurve["cycle_time_s"]):
                 saved = 100.0 * (1.0 - cycle.cycle_time / scurve["cycle_time_s"])
                 clipped = (" (its drive saturates: peak voltage at U_max)"
-                           if scurve["voltage_v"] >= (1.0 - 1e-9) * limits.voltage_v else "")
+                           if scurve["voltage_v"] >= (1.0 - CLIP_RTOL) * limits.voltage_v
+                           else "")
                 text.append(f"  shortest S-curve cycle {what}: "
                             f"{1e3 * scurve['cycle_time_s']:.4g} ms{clipped}, peak current "
                             f"{scurve['current_a']:.4g} A: the plan takes {saved:.3g} % less "

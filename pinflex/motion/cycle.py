@@ -18,12 +18,11 @@ leaves at a corner is what the next move's plan does not know of; bounding it th
 keeps what each move carries over as small as what it is asked to leave. The sum of
 least move times is then the least cycle of this formulation. The cycle is judged on
 its own measured figures (below); a move whose planner could not bring its own
-rest-to-rest residual within the bound in its rounds (the printer's 305 mm move
-across, 2.5 um against 2) is reported (``segments[k].move.met``), not hidden. Nothing is assumed
-about mirror images (``P0-P1`` and ``P3-P2`` or ``P1-P2`` and ``P2-P1`` differ in
-the pose-dependent, non-reversible dynamics): each move is planned; a plan is
-reused only for exactly the same move (start, target and limits), which happens
-between rounds.
+rest-to-rest residual within the bound in its rounds is reported
+(``segments[k].move.met``), not hidden. Nothing is assumed about mirror images
+(``P0-P1`` and ``P3-P2`` or ``P1-P2`` and ``P2-P1`` differ in the pose-dependent,
+non-reversible dynamics): each move is planned; a plan is reused only for exactly
+the same move (start, target and limits), which happens between rounds.
 
 **The check.** The whole cycle is simulated on the nonlinear coupled robot
 (compiled RK4, :func:`~pinflex.motion.shaping.verify_move`): the residual
@@ -45,7 +44,9 @@ cycle (``law="scurve"``, ``blend=0``: each move's time proportional to the squar
 root of its length), with the same dwells, of the least cycle time whose residuals
 at pick and place, measured the same way, are within a bound: scanned and bisected
 as :func:`~pinflex.motion.planning.shortest_scurve` (their shared
-:func:`~pinflex.motion.planning.least_passing_time`).
+:func:`~pinflex.motion.planning.least_passing_time`); optionally also within the
+drive's limits (:func:`within_drive`), which the S-curve, unlike the plan, knows
+nothing of.
 """
 
 from __future__ import annotations
@@ -102,6 +103,9 @@ STOP_KEYS = ("residual_place_m", "residual_pick_m")
 
 MAX_DWELL_S = 10.0
 """Longest dwell [s]: the rest at place is simulated with the cycle."""
+
+CLIP_RTOL = 1e-9
+"""A peak voltage this close to U_max (relative) is the model's drive clipped at U_max."""
 
 SCURVE_SPAN = (0.5, 10.0)
 """The S-curve cycle's motion times scanned by default, relative to the planned cycle's."""
@@ -432,8 +436,11 @@ def _tightened(cs: CoupledSystem, limits: MotionLimits, segment_limits: list[Mot
 
 # ------------------------------------------------------------------ S-curve
 def within_drive(measured: dict[str, float], limits: MotionLimits) -> bool:
-    """Whether measured peaks keep the drive limits, the voltage below U_max (unclipped)."""
-    return (measured["voltage_v"] < limits.voltage_v
+    """Whether measured peaks keep the drive limits, the voltage below U_max (unclipped).
+
+    A peak voltage within :data:`CLIP_RTOL` of U_max is the drive clipped there.
+    """
+    return (measured["voltage_v"] < (1.0 - CLIP_RTOL) * limits.voltage_v
             and all(not measured[key] > limits.value(key)
                     for key in ("current_a", "motor_speed_rad_s", "rod_bending_m")))
 
@@ -500,7 +507,7 @@ def shortest_scurve_cycle(cs: CoupledSystem, corners: np.ndarray, residual_m: fl
             **check.measured(), "searched_up_to_s": t_max}
 
 
-__all__ = ["CORNERS", "CYCLE_ROUNDS", "MAX_DWELL_S", "SCURVE_SPAN", "CycleCheck",
+__all__ = ["CLIP_RTOL", "CORNERS", "CYCLE_ROUNDS", "MAX_DWELL_S", "SCURVE_SPAN", "CycleCheck",
            "CycleSegment", "CycleTrajectory", "PlannedCycle", "check_dwell", "cycle_corners",
            "measure_cycle", "plan_cycle", "scurve_cycle", "shortest_scurve_cycle",
            "within_drive"]
