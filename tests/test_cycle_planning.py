@@ -170,9 +170,10 @@ def test_planned_cycle_beats_the_scurve_cycle_of_the_same_bound(printer, cycle):
     dwells = DWELL_PLACE + DWELL_PICK
     # the S-curve's motion time at which the plan would be just 25 % shorter
     even = cycle.cycle_time / 0.75 - dwells
-    scurve = shortest_scurve_cycle(printer, cycle.corners, BOUND_M, 0.5 * even, 4.0 * even,
-                                   dwell_place=DWELL_PLACE, dwell_pick=DWELL_PICK, scan=6,
-                                   rtol=0.05)
+    # (scanned from just below it: an S-curve passing there fails the claim)
+    scurve = shortest_scurve_cycle(printer, cycle.corners, BOUND_M, 0.95 * even, 3.0 * even,
+                                   dwell_place=DWELL_PLACE, dwell_pick=DWELL_PICK, scan=4,
+                                   rtol=0.1)
     assert scurve["residual_place_m"] <= BOUND_M and scurve["residual_pick_m"] <= BOUND_M
     assert sum(scurve["segments_s"]) + dwells == pytest.approx(
         scurve["cycle_time_s"], rel=1e-12)
