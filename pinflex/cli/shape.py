@@ -20,6 +20,7 @@ from pinflex.cli.common import (
 from pinflex.exceptions import ConfigError
 from pinflex.motion.shaper_kinds import KIND_NAMES
 from pinflex.servo.names import LOOPS
+from pinflex.sweep.defaults import VOLUME_FRACTION
 
 if TYPE_CHECKING:
     import numpy as np
@@ -28,9 +29,11 @@ SATURATION_FRACTION = 0.999
 """A simulated move whose peak armature voltage reaches this fraction of the supply is
 reported ``saturated`` (the drive's limit shapes it, not the command)."""
 
-VOLUME_FRACTION = 0.5
-"""Default workspace grid: this fraction of the reachable box's x and y extent, about its
-centre (a printer prints well inside its kinematic reach, where the modes change most)."""
+KLIPPER_NOT_APPLICABLE = (
+    "not applicable to a {kind} robot: Klipper's [input_shaper] shapes the X and Y axes "
+    "of a linear-Delta printer's firmware (use the shaper above in the robot's own "
+    "trajectory generator)")
+"""The JSON's ``klipper.not_applicable`` (and the text's line) for a robot of another kind."""
 
 HELP = """\
 Design an input shaper for an end-effector move and check it on the nonlinear model.
@@ -49,7 +52,14 @@ vibration after arrival [m], peak currents [A], voltages [V] are those measured.
 
 For the linear Delta the JSON also holds a Klipper [input_shaper] section for the
 volume of the grid, how the dominant X/Y frequencies spread over it, and how they
-move with the effector mass (--effector-masses).
+move with the effector mass (--effector-masses); for any other robot its "klipper"
+holds "not_applicable" and why (Klipper is a linear-Delta printer's firmware).
+
+The shaper works on any robot kind. The workspace grid is --workspace-grid points
+over --bounds (default: linear Delta: the central half of its reachable box in x and
+y, z -0.05..0.05 m; rotary Delta: the home pose +- half the arm length; a [robot]
+urdf robot needs --bounds), kept where the robot's own kinematics reach it with
+--margin (linear Delta: the rods' height; any other kind: a clearance).
 
 A move that saturates the drive's voltage is flagged ("saturated": the shaper cannot
 help there: slow the move down).
@@ -88,11 +98,14 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                    help="design over the move's poses only (no workspace grid)")
     p.add_argument("--bounds", nargs=6, type=float, default=None,
                    metavar=("XMIN", "XMAX", "YMIN", "YMAX", "ZMIN", "ZMAX"),
-                   help="box of the workspace grid [m] (default: the central "
-                   f"{int(100 * VOLUME_FRACTION)} %% of the reachable box in x and y, "
-                   "z -0.05..0.05 about home)")
+                   help="box of the workspace grid [m] (default: linear Delta: the central "
+                   f"{int(100 * VOLUME_FRACTION)} %% of the box where the rods stand --margin "
+                   "high in x and y, z -0.05..0.05; rotary Delta: the home pose +- half the "
+                   "arm length; a [robot] urdf robot needs --bounds)")
     p.add_argument("--margin", type=float, default=0.05,
-                   help="rod height kept inside the workspace grid [m] (default 0.05)")
+                   help="kept inside the workspace grid [m]: linear Delta: the rods' height "
+                   "(slider above platform); any other kind: a clearance (the poses --margin "
+                   "away along +-x, +-y, +-z are reachable too) (default 0.05)")
     p.add_argument("--window", type=float, default=0.2,
                    help="time over which the residual vibration is measured after arrival "
                    "and the servo's settling [s] (default 0.2)")
@@ -106,36 +119,15 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.set_defaults(func=run)
 
 
-def _workspace(params, args) -> np.ndarray:
+def _workspace(params, args, robot) -> np.ndarray:
     import numpy as np
 
-    from pinflex.delta.kinematics import DeltaKinematics
-    from pinflex.exceptions import UnreachablePoseError
-    from pinflex.sweep.workspace_map import make_grid, workspace_box
+    from pinflex.sweep.workspace_map import reachable_grid
 
     if args.move_only:
         return np.zeros((0, 3))
-    if args.bounds is None:
-        box = workspace_box(params, args.margin)
-        mid, half = box.mean(axis=1), 0.5 * (box[:, 1] - box[:, 0])
-        half[:2] *= VOLUME_FRACTION
-        bounds = np.stack([mid - half, mid + half], axis=1)
-    else:
-        bounds = np.asarray(args.bounds, dtype=float).reshape(3, 2)
-    grid = make_grid(params, tuple(args.workspace_grid), bounds, margin=args.margin)
-    kin = DeltaKinematics(params)
-    kept = []
-    for pose in grid.points()[1]:
-        try:
-            s = kin.inverse(pose)
-        except UnreachablePoseError:
-            continue
-        if np.min(np.asarray(s) - pose[2]) >= args.margin:
-            kept.append(pose)
-    if not kept:
-        raise ConfigError(f"--workspace-grid {args.workspace_grid}: no grid pose keeps the rods "
-                          f"--margin {args.margin} m high", key="--workspace-grid")
-    return np.array(kept)
+    bounds = None if args.bounds is None else np.reshape(args.bounds, (3, 2))
+    return reachable_grid(params, tuple(args.workspace_grid), bounds, args.margin, robot)
 
 
 def _move(params, args):
@@ -171,8 +163,8 @@ def run(args: argparse.Namespace) -> int:
         raise ConfigError(f"--window {args.window}: must be positive [s]", key="--window")
     params = parameters(args)
     move = _move(params, args)
-    workspace = _workspace(params, args)
     cs = CoupledSystem(params, args.loop)
+    workspace = _workspace(params, args, cs.robot)
     shaping = shape_move(cs, move, args.kind, samples=args.samples, workspace_poses=workspace,
                          tolerance=args.tolerance, vtol=args.vtol)
     design = shaping.design
@@ -205,7 +197,9 @@ def run(args: argparse.Namespace) -> int:
             "unshaped": _check_dict(plain, cs.drives[0].voltage_limit),
             "shaped": _check_dict(shaped, cs.drives[0].voltage_limit),
             "reduction": plain.residual_vibration / max(shaped.residual_vibration, 1e-300)}
-    if isinstance(params, DeltaParameters):
+    if not isinstance(params, DeltaParameters):
+        result["klipper"] = {"not_applicable": KLIPPER_NOT_APPLICABLE.format(kind=params.kind)}
+    else:
         volume = workspace if len(workspace) else shaping.move_poses
         rec = klipper.recommend(cs, volume, args.kind, args.tolerance)
         masses = ([params.platform.mass * f for f in (1.0, 1.5, 2.0)]
@@ -248,7 +242,8 @@ def run(args: argparse.Namespace) -> int:
                     f"{v['shaped']['residual_vibration_m']:.3g} m shaped ({v['reduction']:.3g}x); "
                     f"peak current {v['shaped']['peak_current_a']:.3g} A, voltage "
                     f"{v['shaped']['peak_voltage_v']:.3g} V")
-    if "klipper" in result:
-        text.append(result["klipper"]["section"].rstrip("\n"))
+    klip = result["klipper"]
+    text.append(f"  Klipper: {klip['not_applicable']}" if "not_applicable" in klip
+                else klip["section"].rstrip("\n"))
     emit(args, result, "\n".join(text))
     return 0

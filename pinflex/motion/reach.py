@@ -3,10 +3,11 @@
 A robot (the :class:`~pinflex.flexible.robot.Robot` protocol) reaches an
 end-effector position when its :meth:`actuator_motion` maps it to actuator
 positions: closed forms for a kind that has them (the rotary Delta), the general
-Newton assembly otherwise. Refusals are the robot's own: an
+Newton assembly otherwise. Refusals are the robot's own
+(:data:`pinflex.flexible.reach.REACH_ERRORS`: an
 :class:`~pinflex.exceptions.UnreachablePoseError`, a
 :class:`~pinflex.exceptions.SingularConfigurationError` or an
-:class:`~pinflex.exceptions.AssemblyError`. This module checks sampled paths
+:class:`~pinflex.exceptions.AssemblyError`). This module checks sampled paths
 against that rule and finds the largest scale of a path that stays reachable.
 """
 
@@ -17,18 +18,11 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from pinflex.exceptions import (
-    AssemblyError,
-    ConfigError,
-    SingularConfigurationError,
-    UnreachablePoseError,
-)
+from pinflex.exceptions import ConfigError, UnreachablePoseError
+from pinflex.flexible.reach import REACH_ERRORS
 
 if TYPE_CHECKING:
     from pinflex.flexible.robot import Robot
-
-REACH_ERRORS = (UnreachablePoseError, SingularConfigurationError, AssemblyError)
-"""What a robot raises for an end-effector position it cannot take."""
 
 SCALE_BISECTIONS = 40
 """Bisection steps of :func:`largest_scale` (the scale to 1e-12 of its bracket)."""

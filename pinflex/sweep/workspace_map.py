@@ -25,20 +25,26 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from pinflex._checks import non_negative
 from pinflex._display import short_repr, span
 from pinflex.exceptions import ConfigError
+from pinflex.flexible.reach import reachable
+from pinflex.flexible.robot import robot_of
 from pinflex.params import DeltaParameters
 from pinflex.plotting import new_figure, save_figure
 from pinflex.robot_file import RobotFile
-from pinflex.sweep.defaults import DEFAULT_MARGIN
+from pinflex.sweep.defaults import DEFAULT_MARGIN, VOLUME_FRACTION
 from pinflex.sweep.engine import RunOptions, SweepResult, Task, check_task_count, run_sweep
 from pinflex.sweep.modes import ModesEvaluator
 
 if TYPE_CHECKING:
     from matplotlib.figure import Figure
 
+    from pinflex.flexible.robot import Robot
+
 DEFAULT_Z_RANGE = (-0.05, 0.05)
 """Default platform height range [m] about the home pose (the rails have no length limit)."""
+
 
 
 @dataclass(frozen=True, eq=False)
@@ -122,8 +128,98 @@ def kind_box(params: RobotFile, margin: float = DEFAULT_MARGIN) -> np.ndarray:
         return np.column_stack([home - half, home + half])
     raise ConfigError(
         "a [robot] urdf robot has no default workspace box: give the grid's bounds "
-        "(pinflex map --bounds XMIN XMAX YMIN YMAX ZMIN ZMAX)", key="bounds",
+        "(--bounds XMIN XMAX YMIN YMAX ZMIN ZMAX)", key="bounds",
     )  # fmt: skip
+
+
+def working_box(params: RobotFile, margin: float = DEFAULT_MARGIN) -> np.ndarray:
+    """The default box (3, 2) [m] of a robot's working grid (:func:`reachable_grid`).
+
+    The linear Delta: the central :data:`VOLUME_FRACTION` of :func:`workspace_box` in x
+    and y (a printer prints well inside its kinematic reach, whose box corners are the
+    rods' singular edge), z over :data:`DEFAULT_Z_RANGE`. Any other kind:
+    :func:`kind_box` (the rotary Delta: its home pose +- ``L_a / 2``).
+
+    Raises:
+        ConfigError: a URDF robot (give the bounds), or a margin out of range.
+    """
+    if params.kind != "linear_delta":
+        return kind_box(params, margin)
+    box = workspace_box(params, margin)  # type: ignore[arg-type]
+    mid, half = box.mean(axis=1), 0.5 * (box[:, 1] - box[:, 0])
+    half[:2] *= VOLUME_FRACTION
+    return np.stack([mid - half, mid + half], axis=1)
+
+
+def reachable_mask(params: RobotFile, poses: np.ndarray, margin: float = DEFAULT_MARGIN,
+                   robot: Robot | None = None) -> np.ndarray:
+    """Which positions ``poses`` (n, 3) [m] a robot reaches with ``margin`` [m]: a mask (n,).
+
+    Reach is the robot's own kinematics (its ``actuator_motion``, in batches:
+    :func:`pinflex.flexible.reach.reachable`). The margin is kind-specific:
+
+    * the linear Delta: every chain's rods stand at least ``margin`` high (slider
+      height minus platform height), as :func:`workspace_box`;
+    * any other kind: a clearance, the six positions ``margin`` away along +-x,
+      +-y and +-z are reachable too (0: the position alone).
+
+    Args:
+        params: the robot file (its kind picks the rule).
+        poses: end-effector positions [m].
+        margin: rod height (linear Delta) or clearance (any other kind) [m], >= 0.
+        robot: the robot of ``params`` when already built (else built here).
+
+    Raises:
+        ConfigError: a margin that is negative or not finite.
+    """
+    non_negative("margin", margin)
+    pts = np.asarray(poses, dtype=float).reshape(-1, 3)
+    robot = robot_of(params) if robot is None else robot
+    if params.kind == "linear_delta":
+        keep = reachable(robot, pts)
+        sliders = robot.actuator_motion(pts[keep], np.zeros_like(pts[keep]),
+                                        np.zeros_like(pts[keep]))[0]
+        keep[keep] = np.min(sliders - pts[keep, 2:3], axis=1) >= margin
+        return keep
+    keep = reachable(robot, pts)
+    if margin > 0.0 and keep.any():
+        steps = margin * np.concatenate([np.eye(3), -np.eye(3)])
+        around = reachable(robot, (pts[keep, None, :] + steps[None]).reshape(-1, 3))
+        keep[keep] = around.reshape(-1, 6).all(axis=1)
+    return keep
+
+
+def reachable_grid(params: RobotFile, shape: tuple[int, int, int],
+                   bounds: np.ndarray | None = None, margin: float = DEFAULT_MARGIN,
+                   robot: Robot | None = None) -> np.ndarray:
+    """The positions (m, 3) [m] of a grid that the robot reaches with ``margin``, in id order.
+
+    Any robot kind: the grid (:func:`make_grid`) over ``bounds`` (default
+    :func:`working_box`), kept where :func:`reachable_mask` says so.
+
+    Args:
+        params: the robot file.
+        shape: grid points along x, y, z.
+        bounds: (3, 2) lower and upper bound per axis [m] (needed for a URDF robot).
+        margin: rod height (linear Delta) or clearance (any other kind) [m], >= 0.
+        robot: the robot of ``params`` when already built (else built here).
+
+    Raises:
+        ConfigError: a bad grid, bounds or margin; no bounds for a URDF robot; no grid
+            position is reachable with the margin.
+    """
+    box = working_box(params, margin) if bounds is None else bounds
+    grid = make_grid(params, shape, box, margin)
+    pts = grid.points()[1]
+    keep = reachable_mask(params, pts, margin, robot)
+    if not keep.any():
+        rule = "rods" if params.kind == "linear_delta" else "clearance"
+        raise ConfigError(
+            f"grid = {list(grid.shape)!r} over bounds {np.round(grid.bounds, 6).tolist()!r} m: "
+            f"no point is reachable with the {rule} margin = {margin!r} m (widen or move the "
+            "bounds, or lower the margin)", key="bounds",
+        )  # fmt: skip
+    return pts[keep]
 
 
 def _circle_intersections(a: np.ndarray, b: np.ndarray, rho: float) -> list[np.ndarray]:
@@ -281,10 +377,14 @@ __all__ = [
     "DEFAULT_Z_RANGE",
     "Grid",
     "MapResult",
+    "VOLUME_FRACTION",
     "make_grid",
     "map_tasks",
     "map_figure",
+    "reachable_grid",
+    "reachable_mask",
     "save_map_figure",
+    "working_box",
     "workspace_box",
     "workspace_map",
 ]
