@@ -44,8 +44,9 @@ REQUIRED_CUT = 10.0
 
 EQUAL_TIME_CUT = 4.0
 """The same at equal move time (the shaped move's S-curve shortened by the added delay):
-the rotary's excited mode is heavily damped (zeta ~0.86), so part of the plain cut is the
-later start of the window; 4.8x was the least measured over the 5 x 5 x 3 grid."""
+the rotary's excited mode is heavily damped (zeta ~0.86), so much of the plain cut is the
+later start of the window; 4.2x was the least measured over the 5 x 5 x 3 grid (at its
+low +y edge; median 41x)."""
 
 WIDE = np.array([[-0.5, 0.5], [-0.5, 0.5], [-0.95, -0.15]])
 """A box [m] well beyond the rotary Delta's reach (its grid has rejected points)."""

@@ -66,7 +66,8 @@ help there: slow the move down).
 
 JSON keys: kind, impulse_times_s, impulse_amplitudes, added_delay_s, worst_case_residual,
 bands, candidates, direction, sensitivity (frequency_error, residual per band),
-verification (unshaped, shaped, reduction), klipper, figure.
+verification (unshaped, shaped, reduction), klipper (not_applicable for a robot
+that is not a linear Delta), figure.
 """
 
 
@@ -119,15 +120,28 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.set_defaults(func=run)
 
 
-def _workspace(params, args, robot) -> np.ndarray:
+def _grid_box(params, args) -> np.ndarray | None:
+    """The workspace grid's box [m] (None with --move-only), refused before any model is built."""
+    import numpy as np
+
+    from pinflex.sweep.workspace_map import make_grid, working_box
+
+    if args.move_only:
+        return None
+    box = (working_box(params, args.margin) if args.bounds is None
+           else np.reshape(args.bounds, (3, 2)))
+    make_grid(params, tuple(args.workspace_grid), box, args.margin)  # a bad grid or box
+    return box
+
+
+def _workspace(params, args, box: np.ndarray | None, robot) -> np.ndarray:
     import numpy as np
 
     from pinflex.sweep.workspace_map import reachable_grid
 
-    if args.move_only:
+    if box is None:
         return np.zeros((0, 3))
-    bounds = None if args.bounds is None else np.reshape(args.bounds, (3, 2))
-    return reachable_grid(params, tuple(args.workspace_grid), bounds, args.margin, robot)
+    return reachable_grid(params, tuple(args.workspace_grid), box, args.margin, robot)
 
 
 def _move(params, args):
@@ -163,8 +177,9 @@ def run(args: argparse.Namespace) -> int:
         raise ConfigError(f"--window {args.window}: must be positive [s]", key="--window")
     params = parameters(args)
     move = _move(params, args)
+    box = _grid_box(params, args)
     cs = CoupledSystem(params, args.loop)
-    workspace = _workspace(params, args, cs.robot)
+    workspace = _workspace(params, args, box, cs.robot)
     shaping = shape_move(cs, move, args.kind, samples=args.samples, workspace_poses=workspace,
                          tolerance=args.tolerance, vtol=args.vtol)
     design = shaping.design
