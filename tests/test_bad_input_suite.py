@@ -235,6 +235,8 @@ def _bad_options(tmp: Path, rng: np.random.Generator) -> list[list[str]]:
         ["plan", "--solver", "{w}"],
         ["shape", "--move-only", "--no-verify", "--effector-masses", "--tolerance", "{n}",
          "--target", "0.03", "{n}", "0"],
+        ["shape", "--no-verify", "--effector-masses", "--workspace-grid", "1", "1", "1",
+         "--bounds", "-0.01", "{n}", "0", "0", "0", "0"],
     ]
     words = ["bogus", "", "-", "--json", "x;rm -rf /", "ftp://h:1", "1", "a__b", "nan"]
     for template in templates:

@@ -207,13 +207,18 @@ def test_rotary_shaper_cuts_the_nonlinear_residual(rotary, rotary_shaper, offset
 
 # --------------------------------------------------------------------- CLI
 def test_cli_rotary_json_figure_and_klipper(files, tmp_path):
-    """Rotary: the grid is used, Klipper says why it does not apply, the figure is written."""
+    """Rotary: grid used, cuts measured (also at equal time), Klipper refused, figure written."""
     figure = tmp_path / "shaper.png"
     status, out, err = _run("shape", "--config", files[0], "--workspace-grid", "2", "2", "1",
-                            "--no-verify", "--figure", figure, "--json")
+                            "--figure", figure, "--json")
     assert status == 0, err
     res = json.loads(out)
     assert res["workspace_poses"] == 4
+    v = res["verification"]
+    assert v["reduction"] >= REQUIRED_CUT and v["equal_time"]["reduction"] >= EQUAL_TIME_CUT
+    assert v["equal_time"]["arrival_s"] == pytest.approx(v["unshaped"]["arrival_s"], rel=1e-12)
+    assert v["equal_time"]["reduction"] == pytest.approx(
+        v["unshaped"]["residual_vibration_m"] / v["equal_time"]["residual_vibration_m"])
     assert "not applicable to a rotary_delta robot" in res["klipper"]["not_applicable"]
     assert set(res["klipper"]) == {"not_applicable"}
     assert figure.read_bytes().startswith(b"\x89PNG")
@@ -240,3 +245,17 @@ def test_cli_bad_bounds_exit_2(files, bounds):
     """Bounds out of order or not finite exit 2 naming the bounds."""
     status, _, err = _run("shape", "--config", files[0], "--no-verify", "--bounds", *bounds)
     assert status == 2 and "bounds" in err and err.count("\n") == 1
+
+
+def test_equal_time_says_when_it_does_not_apply():
+    """A named trajectory, or a delay as long as the move: no equal-time move, and why."""
+    from types import SimpleNamespace
+
+    from pinflex.cli.shape import _equal_time
+
+    design = SimpleNamespace(added_delay=0.2)
+    named = SimpleNamespace(trajectory="pick_and_place", duration=0.12)
+    assert "--trajectory" in _equal_time(None, None, named, design, None)["not_applicable"]
+    short = SimpleNamespace(trajectory=None, duration=0.12)
+    assert "not shorter than --duration 0.12 s" in _equal_time(None, None, short, design,
+                                                              None)["not_applicable"]

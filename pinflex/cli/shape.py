@@ -48,7 +48,10 @@ over it (--kind, or the shortest kind whose worst residual vibration over every
 band is within --tolerance), and the band shapers are convolved. Unless
 --no-verify, the unshaped and the shaped move are simulated on the nonlinear
 coupled robot (compiled RK4; the first run compiles, then cached) and the residual
-vibration after arrival [m], peak currents [A], voltages [V] are those measured.
+vibration after arrival [m], peak currents [A], voltages [V] are those measured; so is
+the straight move shortened by the added delay and shaped ("equal_time": it arrives
+with the unshaped move, so its reduction is not the later start of the measuring
+window past a heavily damped mode).
 
 For the linear Delta the JSON also holds a Klipper [input_shaper] section for the
 volume of the grid, how the dominant X/Y frequencies spread over it, and how they
@@ -66,7 +69,7 @@ help there: slow the move down).
 
 JSON keys: kind, impulse_times_s, impulse_amplitudes, added_delay_s, worst_case_residual,
 bands, candidates, direction, sensitivity (frequency_error, residual per band),
-verification (unshaped, shaped, reduction), klipper (not_applicable for a robot
+verification (unshaped, shaped, reduction, equal_time), klipper (not_applicable for a robot
 that is not a linear Delta), figure.
 """
 
@@ -144,14 +147,37 @@ def _workspace(params, args, box: np.ndarray | None, robot) -> np.ndarray:
     return reachable_grid(params, tuple(args.workspace_grid), box, args.margin, robot)
 
 
-def _move(params, args):
+def _move(params, args, duration: float | None = None):
+    """The move of the options (the straight one lasting ``duration`` [s] when given)."""
     from pinflex.cli.simulate import _trajectory
     from pinflex.motion.trajectories import PointToPoint
 
     if args.trajectory is not None:
         return _trajectory(args.trajectory, params)
     start, target = move_poses(args, home_pose(params))
-    return PointToPoint(start, target, args.duration, args.law, params=params)
+    return PointToPoint(start, target, args.duration if duration is None else duration,
+                        args.law, params=params)
+
+
+def _equal_time(cs, params, args, design, plain) -> dict:
+    """The shaped straight move shortened by the added delay: it arrives with the unshaped one.
+
+    Past a heavily damped mode, part of the plain reduction is only the later start of the
+    shaped move's window; at equal move time that part is gone.
+    """
+    from pinflex.motion.shaping import ShapedTrajectory, verify_move
+
+    if args.trajectory is not None:
+        return {"not_applicable": "a named trajectory (--trajectory) has no duration to "
+                "shorten by the added delay"}
+    if design.added_delay >= args.duration:
+        return {"not_applicable": f"the added delay {1e3 * design.added_delay:.4g} ms is not "
+                f"shorter than --duration {args.duration:g} s"}
+    move = ShapedTrajectory(_move(params, args, args.duration - design.added_delay),
+                            design.shaper)
+    check, _ = verify_move(cs, move, args.window)
+    return {**_check_dict(check, cs.drives[0].voltage_limit),
+            "reduction": plain.residual_vibration / max(check.residual_vibration, 1e-300)}
 
 
 def _check_dict(check, supply_voltage: float) -> dict:
@@ -204,14 +230,15 @@ def run(args: argparse.Namespace) -> int:
                          "frequency_error": c.error, "residual": c.residual} for c in curves],
     }
     if not args.no_verify:
-        sys.stderr.write("pinflex shape: simulating the unshaped and the shaped move "
+        sys.stderr.write("pinflex shape: simulating the unshaped and the shaped moves "
                          "(nonlinear, RK4; the first run compiles the equations)\n")
         plain, _ = verify_move(cs, move, args.window)
         shaped, _ = verify_move(cs, shaping.trajectory, args.window)
         result["verification"] = {
             "unshaped": _check_dict(plain, cs.drives[0].voltage_limit),
             "shaped": _check_dict(shaped, cs.drives[0].voltage_limit),
-            "reduction": plain.residual_vibration / max(shaped.residual_vibration, 1e-300)}
+            "reduction": plain.residual_vibration / max(shaped.residual_vibration, 1e-300),
+            "equal_time": _equal_time(cs, params, args, design, plain)}
     if not isinstance(params, DeltaParameters):
         result["klipper"] = {"not_applicable": KLIPPER_NOT_APPLICABLE.format(kind=params.kind)}
     else:
@@ -257,6 +284,11 @@ def run(args: argparse.Namespace) -> int:
                     f"{v['shaped']['residual_vibration_m']:.3g} m shaped ({v['reduction']:.3g}x); "
                     f"peak current {v['shaped']['peak_current_a']:.3g} A, voltage "
                     f"{v['shaped']['peak_voltage_v']:.3g} V")
+        eq = v["equal_time"]
+        text.append(f"  equal move time: {eq['not_applicable']}" if "not_applicable" in eq
+                    else f"  equal move time (the move shortened by the delay): residual "
+                    f"{eq['residual_vibration_m']:.3g} m shaped ({eq['reduction']:.3g}x); peak "
+                    f"current {eq['peak_current_a']:.3g} A, voltage {eq['peak_voltage_v']:.3g} V")
     klip = result["klipper"]
     text.append(f"  Klipper: {klip['not_applicable']}" if "not_applicable" in klip
                 else klip["section"].rstrip("\n"))

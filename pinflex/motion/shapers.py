@@ -865,15 +865,16 @@ def robust_design(
         costs = np.array([best_for(float(v))[1] for v in grid])
         i = int(np.argmin(costs))
         candidates.append((float(grid[i]), best_for(float(grid[i]))[0]))
-        la, lb = np.log(grid[max(i - 1, 0)]), np.log(grid[min(i + 1, grid.size - 1)])
-        res = optimize.minimize_scalar(
-            lambda lv: best_for(float(np.exp(lv)))[1],
-            bounds=(la, lb),
-            method="bounded",
-            options={"xatol": 1e-3},
-        )
-        v_opt = float(np.exp(res.x))
-        candidates.append((v_opt, best_for(v_opt)[0]))
+        if np.isfinite(costs[i]):  # refine about the best; none at any: too damped a mode
+            la, lb = np.log(grid[max(i - 1, 0)]), np.log(grid[min(i + 1, grid.size - 1)])
+            res = optimize.minimize_scalar(
+                lambda lv: best_for(float(np.exp(lv)))[1],
+                bounds=(la, lb),
+                method="bounded",
+                options={"xatol": 1e-3},
+            )
+            v_opt = float(np.exp(res.x))
+            candidates.append((v_opt, best_for(v_opt)[0]))
     centre_vtol = fixed_vtol if fixed_vtol is not None else DEFAULT_VTOL
     candidates.append((centre_vtol if k in EI_KINDS else None, 0.5 * (lo + hi)))
     best: RobustDesign | None = None
