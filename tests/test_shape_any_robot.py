@@ -226,16 +226,17 @@ def test_cli_rotary_json_figure_and_klipper(files, tmp_path):
     assert status == 0 and "Klipper: not applicable" in out
 
 
-def test_cli_urdf_robot_needs_bounds(files):
-    """A [robot] urdf robot: no --bounds exits 2 naming --bounds; with them it runs."""
+def test_urdf_robot_grid_needs_bounds_and_matches_its_kind(files, rotary):
+    """A [robot] urdf robot: no --bounds exits 2 naming --bounds (before any model is
+    built); with bounds its grid (general Newton assembly) is the rotary kind's (closed
+    forms), rejected points included."""
     status, _, err = _run("shape", "--config", files[1], "--no-verify")
     assert status == 2 and "--bounds" in err and err.count("\n") == 1
-    status, out, err = _run("shape", "--config", files[1], "--no-verify", "--json",
-                            "--workspace-grid", "2", "1", "1",
-                            "--bounds", "-0.05", "0.05", "0", "0", "-0.55", "-0.55")
-    assert status == 0, err
-    res = json.loads(out)
-    assert res["workspace_poses"] == 2 and "not_applicable" in res["klipper"]
+    line = np.array([[-0.6, 0.6], [0.0, 0.0], [-0.55, -0.55]])
+    urdf = reachable_grid(load_robot_file(files[1]), (13, 1, 1), line, 0.05)
+    kind = reachable_grid(rotary[0], (13, 1, 1), line, 0.05, robot=rotary[1].robot)
+    np.testing.assert_array_equal(urdf, kind)
+    assert 0 < len(urdf) < 13
 
 
 @pytest.mark.parametrize("bounds", [("0.1", "-0.1", "-0.1", "0.1", "-0.6", "-0.5"),

@@ -202,8 +202,8 @@ def run(args: argparse.Namespace) -> int:
     if not args.window > 0.0:
         raise ConfigError(f"--window {args.window}: must be positive [s]", key="--window")
     params = parameters(args)
-    move = _move(params, args)
     box = _grid_box(params, args)
+    move = _move(params, args)
     cs = CoupledSystem(params, args.loop)
     workspace = _workspace(params, args, box, cs.robot)
     shaping = shape_move(cs, move, args.kind, samples=args.samples, workspace_poses=workspace,
