@@ -227,9 +227,12 @@ def test_cli_rotary_json_figure_and_klipper(files, tmp_path):
 
 
 def test_urdf_robot_grid_needs_bounds_and_matches_its_kind(files, rotary):
-    """A [robot] urdf robot: no --bounds exits 2 naming --bounds (before any model is
-    built); with bounds its grid (general Newton assembly) is the rotary kind's (closed
-    forms), rejected points included."""
+    """A [robot] urdf robot needs --bounds; with them its grid is its kind's.
+
+    Without --bounds the command exits 2 naming them (before any model is built); with
+    bounds the grid (general Newton assembly) is the rotary kind's (closed forms),
+    rejected points included.
+    """
     status, _, err = _run("shape", "--config", files[1], "--no-verify")
     assert status == 2 and "--bounds" in err and err.count("\n") == 1
     line = np.array([[-0.6, 0.6], [0.0, 0.0], [-0.55, -0.55]])

@@ -9,6 +9,11 @@ rails have no length limit, so the workspace (and the robot's configuration up
 to a vertical translation) does not depend on ``z``: the default ``z`` range
 is :data:`DEFAULT_Z_RANGE`.
 
+:func:`reachable_grid` keeps the points of a grid that a robot of any kind reaches
+by its own kinematics (the linear Delta with its rods ``margin`` high, any other kind
+with a clearance ``margin``), over :func:`working_box` by default: what ``pinflex
+shape`` designs its shaper over.
+
 Grid point ``(i, j, k)`` has id ``(i ny + j) nz + k``. Every point gets a row
 (see :mod:`pinflex.sweep.modes`), unreachable ones included, with ``i, j, k``
 and ``x, y, z`` [m].
@@ -44,7 +49,6 @@ if TYPE_CHECKING:
 
 DEFAULT_Z_RANGE = (-0.05, 0.05)
 """Default platform height range [m] about the home pose (the rails have no length limit)."""
-
 
 
 @dataclass(frozen=True, eq=False)
@@ -175,13 +179,12 @@ def reachable_mask(params: RobotFile, poses: np.ndarray, margin: float = DEFAULT
     non_negative("margin", margin)
     pts = np.asarray(poses, dtype=float).reshape(-1, 3)
     robot = robot_of(params) if robot is None else robot
+    keep = reachable(robot, pts)
     if params.kind == "linear_delta":
-        keep = reachable(robot, pts)
         sliders = robot.actuator_motion(pts[keep], np.zeros_like(pts[keep]),
                                         np.zeros_like(pts[keep]))[0]
         keep[keep] = np.min(sliders - pts[keep, 2:3], axis=1) >= margin
         return keep
-    keep = reachable(robot, pts)
     if margin > 0.0 and keep.any():
         steps = margin * np.concatenate([np.eye(3), -np.eye(3)])
         around = reachable(robot, (pts[keep, None, :] + steps[None]).reshape(-1, 3))
