@@ -243,8 +243,9 @@ def test_urdf_robot_grid_needs_bounds_and_matches_its_kind(files, rotary):
 
 
 @pytest.mark.parametrize("bounds", [("0.1", "-0.1", "-0.1", "0.1", "-0.6", "-0.5"),
+                                    ("-0.1", "0.1", "0.1", "0.1", "-0.6", "-0.5"),
                                     ("nan", "0.1", "-0.1", "0.1", "-0.6", "-0.5")],
-                         ids=["min-above-max", "nan"])
+                         ids=["min-above-max", "min-equal-max", "nan"])
 def test_cli_bad_bounds_exit_2(files, bounds):
     """Bounds out of order or not finite exit 2 naming the bounds."""
     status, _, err = _run("shape", "--config", files[0], "--no-verify", "--bounds", *bounds)
