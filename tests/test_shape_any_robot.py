@@ -4,8 +4,8 @@ The workspace grid (:func:`pinflex.sweep.workspace_map.reachable_grid`) is check
 against the linear Delta's rule written out pose by pose (the grid ``pinflex shape``
 used before it became robot-generic) and against the rotary Delta's closed-form
 inverse kinematics; the rotary Delta's shaper against the nonlinear simulation of
-its standard move (30 mm along x in 0.12 s, S-curve) at the centre and at two edges
-of its 5 x 5 x 3 grid.
+its standard move (30 mm along x in 0.12 s, S-curve) at the centre and at two corners
+of its 5 x 5 x 3 grid (the low one the grid's least cut at equal move time).
 """
 
 from __future__ import annotations
@@ -45,8 +45,8 @@ REQUIRED_CUT = 10.0
 EQUAL_TIME_CUT = 4.0
 """The same at equal move time (the shaped move's S-curve shortened by the added delay):
 the rotary's excited mode is heavily damped (zeta ~0.86), so much of the plain cut is the
-later start of the window; 4.2x was the least measured over the 5 x 5 x 3 grid (at its
-low +y edge; median 41x)."""
+later start of the window; 4.22x was the least measured over the 5 x 5 x 3 grid (at
+its low +x +y corner, tested here; median 41x)."""
 
 WIDE = np.array([[-0.5, 0.5], [-0.5, 0.5], [-0.95, -0.15]])
 """A box [m] well beyond the rotary Delta's reach (its grid has rejected points)."""
@@ -182,7 +182,7 @@ def rotary_shaper(rotary):
     return shape_move(cs, move, workspace_poses=grid).design
 
 
-@pytest.mark.parametrize("offset", [(0.0, 0.0, 0.0), (-0.125, 0.125, -0.125),
+@pytest.mark.parametrize("offset", [(0.0, 0.0, 0.0), (0.125, 0.125, -0.125),
                                     (0.125, -0.125, 0.125)],
                          ids=["home", "low-corner", "high-corner"])
 def test_rotary_shaper_cuts_the_nonlinear_residual(rotary, rotary_shaper, offset):
