@@ -130,6 +130,12 @@ solution may have to be accepted [-]. (HiGHS's simplex optimum of the reference 
 left the bisection a 1.03 s move where 0.6 s is feasible; 1e-6 of a limit is far below
 what the nonlinear check measures.)"""
 
+DROP_TOL = 1e-9
+"""Coefficients of a residual row below this fraction of its largest (or of its ``t_k``'s)
+are left out of the linear program [-]: HiGHS ignores them anyway (its
+``small_matrix_value``), and the accepted residual is recomputed from the whole
+amplitudes (:meth:`MovePlanner._residual_share`)."""
+
 MIN_DURATION_S = 1e-3
 """Shortest move time the bisection tries [s] (below it the jerk intervals are shorter
 than the drive's electrical time constants that the linear models resolve)."""
@@ -561,18 +567,23 @@ def _mode_maps(lam: np.ndarray, forcing: np.ndarray, h: float, n: int,
 
 def _final_amplitudes(lam: np.ndarray, forcing: np.ndarray, h: float,
                       n: int) -> np.ndarray:
-    """The modal amplitudes about the final rest at T per unit jerk (m, n).
+    """The modal amplitudes about the final rest at T per unit jerk (m, n), offset-free.
 
-    That is ``xi(T) + f0/lam`` less its constant part ``f0/lam``, which
-    :meth:`MovePlanner._residual_terms` adds.
+    With ``e = xi - alpha_0 sigma - alpha_1 sigma' - alpha_2 sigma''``, ``alpha_0 =
+    -f0/lam``, ``alpha_1 = (alpha_0 - f1)/lam``, ``alpha_2 = alpha_1/lam``, the mode
+    obeys ``e' = lam e - alpha_2 j``, ``e(0) = 0``; at an end at rest (``sigma = 1``,
+    ``sigma' = sigma'' = 0``, which the planner's rows impose and
+    :meth:`MovePlanner._solve` makes exact) ``e(T) = xi(T) + f0/lam``, the amplitude
+    ``a``. So ``a = -alpha_2 int_0^T e^{lam (T - t)} j(t) dt``: no offset, and no
+    coefficient of an early jerk that only the end rows cancel (in ``xi(T) + f0/lam``
+    a slow servo mode's coefficients and offset are 1e5 of the residual bound on a
+    305 mm move, and they cancel to the bound: the linear programs HiGHS failed).
     """
-    phi, gam = _mode_step(lam, forcing, h)
-    out = np.empty((lam.size, n), dtype=complex)
-    vec = gam
-    for k in range(n - 1, -1, -1):  # jerk k acts through Phi^(n-1-k)
-        out[:, k] = vec[:, 0]
-        vec = np.einsum("mij,mj->mi", phi, vec)
-    return out
+    f0, f1 = forcing[:, 0], forcing[:, 1]
+    alpha2 = -(f0 / lam + f1) / lam**2
+    held = h * _phi(lam * h)[0]  # int over one interval of e^{lam (h - t)}
+    decay = np.exp(np.outer(lam * h, np.arange(n - 1, -1, -1)))  # interval k: n - 1 - k steps
+    return (-alpha2 * held)[:, None] * decay
 
 
 # ------------------------------------------------------------------ results
@@ -737,7 +748,7 @@ class MovePlanner:
             for c in scales:
                 lam = model.lam[idx] * c
                 amp = _final_amplitudes(lam, model.forcing[idx], h, n) * unit
-                offset = model.forcing[idx, 0] / lam
+                offset = np.zeros(lam.size, dtype=complex)
                 weight = model.weight * np.exp(lam.real * self.settle) * _OCTAGON / bound
                 out.append((amp, offset, weight))
         return out
@@ -757,9 +768,9 @@ class MovePlanner:
         terms = self._residual_terms(duration, bound)
         n_t = sum(t[0].shape[0] for t in terms)
         n_x = n + n_t  # scaled jerks, mode bounds t_k
+        n_out = sum(r.shape[0] for r in rows)
         blocks = [scipy.sparse.hstack([scipy.sparse.csr_matrix(np.vstack(rows)),
-                                       scipy.sparse.csr_matrix((sum(r.shape[0] for r in rows),
-                                                                n_t))])]
+                                       scipy.sparse.csr_matrix((n_out, n_t))])]
         cost = np.zeros(n_x)
         lbg, ubg = [np.concatenate(lo)], [np.concatenate(hi)]
         col = n
@@ -771,6 +782,10 @@ class MovePlanner:
             for d in _DIRECTIONS:
                 proj = weight[:, None] * (d * amp).real
                 off = weight * (d * offset).real
+                # the decayed effect of early jerks: below what the solver resolves, and
+                # the residual is recomputed from the whole amplitudes below
+                scale = np.maximum(np.max(np.abs(proj), axis=1, keepdims=True), 1.0)
+                proj = np.where(np.abs(proj) < DROP_TOL * scale, 0.0, proj)
                 for sign in (-1.0, 1.0):
                     # proj q + off + sign t in [0, inf) (sign +1) or (-inf, 0] (sign -1)
                     blocks.append(scipy.sparse.hstack([
@@ -789,38 +804,63 @@ class MovePlanner:
         g_mat = scipy.sparse.vstack(blocks).tocsr()
         # each row scaled to a largest coefficient of 1 (the modal rows span decades)
         scale = 1.0 / np.maximum(abs(g_mat).max(axis=1).toarray().ravel(), 1e-300)
-        g_mat = (scipy.sparse.diags(scale) @ g_mat).tocsc()
+        g_mat = (scipy.sparse.diags(scale) @ g_mat).tocsr()
         lba, uba = np.concatenate(lbg) * scale, np.concatenate(ubg) * scale
-        a_sp = ca.Sparsity(g_mat.shape[0], g_mat.shape[1], g_mat.indptr.tolist(),
-                           g_mat.indices.tolist())
-        lbx = np.full(n_x, -np.inf)
+        lbx, ubx = np.full(n_x, -np.inf), np.full(n_x, np.inf)
         lbx[n:] = 0.0
+        # a row of one coefficient is a bound of its variable (an early knot's output, a
+        # bound of 1e7 on the first jerk: HiGHS's dual simplex failed on such rows, and
+        # its interior point after it crashed)
+        single = np.diff(g_mat.indptr) == 1
+        for i in np.flatnonzero(single):
+            j, a = g_mat.indices[g_mat.indptr[i]], g_mat.data[g_mat.indptr[i]]
+            low, high = sorted((lba[i] / a, uba[i] / a))
+            lbx[j], ubx[j] = max(lbx[j], low), min(ubx[j], high)
+        lp = g_mat[~single].tocsc()
+        a_sp = ca.Sparsity(lp.shape[0], lp.shape[1], lp.indptr.tolist(), lp.indices.tolist())
+        end = rows[-1]
         near = False
         for options in SOLVER_OPTIONS[self.solver]:
             solver = ca.conic("plan", _PLUGIN[self.solver],
                               {"a": a_sp, "h": ca.Sparsity(n_x, n_x)}, options)
-            res = solver(g=cost, a=ca.DM(a_sp, g_mat.data), lbx=lbx, ubx=np.full(n_x, np.inf),
-                         lba=lba, uba=uba)
+            res = solver(g=cost, a=ca.DM(a_sp, lp.data), lbx=lbx, ubx=ubx,
+                         lba=lba[~single], uba=uba[~single])
             self.solves += 1
             stats = solver.stats()
             sol = np.array(res["x"]).ravel()
-            # a solver's "optimal" is taken only if its point meets the (scaled) rows
-            g = g_mat @ sol
+            # the residual rows' amplitudes assume the end at rest exactly: the least-norm
+            # correction of the jerks onto sigma(T) = 1, sigma'(T) = sigma''(T) = 0
+            q = sol[:n] - end.T @ np.linalg.solve(end @ end.T, end @ sol[:n] - lo[-1])
+            worst = self._residual_share(terms, q)
+            # a solver's "optimal" is taken only if its point meets the (scaled) output
+            # rows, and the residual its jerks leave is within the bound
+            g = g_mat[:n_out] @ sol
             ok = bool(stats["success"]) and bool(
-                np.all(g >= lba - FEASIBILITY_TOL) and np.all(g <= uba + FEASIBILITY_TOL)
-                and np.all(sol >= lbx - FEASIBILITY_TOL))
+                np.all(g >= lba[:n_out] - FEASIBILITY_TOL)
+                and np.all(g <= uba[:n_out] + FEASIBILITY_TOL)) and worst <= 1.0 + 1e-6
             if ok or ("nfeasible" in str(stats.get("return_status")) and not near):
                 break  # solved, or proven infeasible; otherwise the next strategy
             # an optimum just outside the rows makes a later "infeasible" a numerical verdict
             # (HiGHS's interior point refuted IPOPT-feasible moves so), not a proof
             near = near or bool(stats["success"])
-        worst, col = 0.0, n
-        for _, _, weight in terms:
-            worst = max(worst, float(np.sum(sol[col:col + weight.size])))
-            col += weight.size
         log.debug("T %.4g s: %s, residual %.3g of the bound", duration,
                   stats.get("return_status"), worst)
-        return ok and worst <= 1.0 + 1e-6, sol[:n] * duration**-3, worst
+        return ok, q * duration**-3, worst
+
+    @staticmethod
+    def _residual_share(terms: list[tuple[np.ndarray, np.ndarray, np.ndarray]],
+                        q: np.ndarray) -> float:
+        """The largest model residual bound of the scaled jerks q, relative to the bound.
+
+        Each mode's share is the least ``t_k`` its rows allow: its largest projection
+        on the four directions (the full amplitudes, no coefficient dropped).
+        """
+        worst = 0.0
+        for amp, offset, weight in terms:
+            a = amp @ q + offset
+            share = np.max(np.abs((a[:, None] * _DIRECTIONS[None, :]).real), axis=1)
+            worst = max(worst, float(weight @ share))
+        return worst
 
     def predicted_peaks(self, duration: float, jerks: np.ndarray) -> dict[str, float]:
         """The largest absolute output over the models at the knots and midpoints, per key."""
