@@ -26,6 +26,7 @@ import pinocchio as pin
 from pinflex._checks import finite_vector, whole_number
 from pinflex._display import vector
 from pinflex.exceptions import AssemblyError, ConfigError, UnreachablePoseError
+from pinflex.flexible.continuation import along
 from pinflex.flexible.mechanism import FlexibleMechanism
 from pinflex.flexible.modal import Equilibrium, MechanicalModes, ModalResult
 from pinflex.rigid.assembly import AssemblyResult, JointTarget, LinkPositionTarget, assemble
@@ -214,13 +215,15 @@ class ParallelRobot:
         """Actuator positions [m or rad] in a configuration."""
         return np.asarray(q)[self.robot.actuated_q].copy()
 
-    def assemble_pose(self, pose: np.ndarray, q_guess: np.ndarray | None = None) -> AssemblyResult:
+    def assemble_pose(
+        self, pose: np.ndarray, q_guess: np.ndarray | None = None, max_iterations: int = 60
+    ) -> AssemblyResult:
         """General Newton assembly for an end-effector position (no closed form used)."""
         p = np.asarray(pose, dtype=float).ravel()
         if p.shape != (3,):
             raise ConfigError(f"pose = {pose!r}: need 3 coordinates (x, y, z) [m]", key="pose")
         target = LinkPositionTarget(self.end_effector, (float(p[0]), float(p[1]), float(p[2])))
-        return assemble(self.robot, [target], q_guess)
+        return assemble(self.robot, [target], q_guess, max_iterations)
 
     def assemble_actuators(
         self, values: np.ndarray, q_guess: np.ndarray | None = None
@@ -248,19 +251,35 @@ class ParallelRobot:
         Raises:
             ConfigError: the end effector does not hang so.
         """
+        ind = self._translation_v()
+        q = self.configuration(pose)
+        return (q, *self._rates(q, ind, velocity, acceleration))
+
+    def _translation_v(self) -> np.ndarray:
+        """Velocity indices of the end effector's x, y, z joints (see :meth:`state`)."""
         if self.platform_v is None:
             raise ConfigError(
                 f"end effector '{self.end_effector}' does not hang from the world on prismatic "
                 "x, y, z joints: its motion does not give the joint rates", key="end_effector",
             )  # fmt: skip
-        q = self.configuration(pose)
-        ind = self.platform_v[:3]
+        return self.platform_v[:3]
+
+    def _rates(
+        self, q: np.ndarray, ind: np.ndarray, velocity: np.ndarray, acceleration: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """Tree v, a at ``q`` for an end-effector velocity and acceleration [m/s, m/s^2].
+
+        At rest (both zero) the acceleration is zero without its completion: the
+        velocity's completion has refused a singular ``q`` on the same Jacobian, and
+        the closures' drift vanishes with ``v`` (the result is exactly the same).
+        """
         velocity = finite_vector("velocity", velocity, 3, "m/s")
         acceleration = finite_vector("acceleration", acceleration, 3, "m/s^2")
         # orientation is held by the parallelograms: its rates follow from the closures
         v = self.dynamics.complete_velocity(q, ind, velocity)
-        a = self.dynamics.complete_acceleration(q, v, ind, acceleration)
-        return q, v, a
+        if not (velocity.any() or acceleration.any()):
+            return v, np.zeros_like(v)
+        return v, self.dynamics.complete_acceleration(q, v, ind, acceleration)
 
     def actuator_motion(
         self, pose: np.ndarray, velocity: np.ndarray, acceleration: np.ndarray
@@ -268,16 +287,29 @@ class ParallelRobot:
         """Actuator positions, rates and accelerations along an end-effector motion.
 
         Each argument (n, 3) [m, m/s, m/s^2], each result (n, n_actuators) [m or rad and
-        their rates]; generic: :meth:`state` per sample (a kind overrides with closed forms).
+        their rates]; generic: :meth:`state` per sample, the configurations by
+        continuation along the samples (:func:`pinflex.flexible.continuation.along`;
+        a kind overrides with closed forms).
         """
         pose, vel, acc = (np.asarray(a, dtype=float).reshape(-1, 3)
                           for a in (pose, velocity, acceleration))
+        ind = self._translation_v()
         iq, iv = self.robot.actuated_q, self.robot.actuated_v
         out = [np.empty((pose.shape[0], iq.size)) for _ in range(3)]
-        for k in range(pose.shape[0]):
-            q, v, a = self.state(pose[k], vel[k], acc[k])
+        if type(self).configuration is ParallelRobot.configuration:
+            samples = along(pose, self.configuration, self._warm_configuration, self.robot.model)
+        else:  # a kind's own configurations
+            samples = ((k, self.configuration(p)) for k, p in enumerate(pose))
+        for k, q in samples:
+            v, a = self._rates(q, ind, vel[k], acc[k])
             out[0][k], out[1][k], out[2][k] = q[iq], v[iv], a[iv]
         return out[0], out[1], out[2]
+
+    def _warm_configuration(
+        self, pose: np.ndarray, q_guess: np.ndarray, max_iterations: int
+    ) -> np.ndarray:
+        """The Newton assembly at ``pose`` [m] from ``q_guess`` (raises AssemblyError)."""
+        return self.assemble_pose(pose, q_guess, max_iterations).q
 
     def inverse_dynamics(
         self, pose: np.ndarray, velocity: np.ndarray, acceleration: np.ndarray

@@ -50,28 +50,36 @@ class AssemblyResult:
     iterations: int
 
 
-def _target_rows(
+def _target_residuals(
     robot: RobotModel, data: pin.Data, q: np.ndarray, targets: Sequence[Target]
-) -> tuple[np.ndarray, np.ndarray]:
-    """Residuals and Jacobians (tangent space) of the targets; needs joint Jacobians computed."""
+) -> np.ndarray:
+    """Residuals of the targets; needs the joint placements of ``q`` computed."""
     model = robot.model
-    res, rows = [], []
+    res = []
     for t in targets:
         if isinstance(t, JointTarget):
-            joint = model.joints[model.getJointId(t.joint)]
-            res.append(np.array([q[joint.idx_q] - t.value]))
-            row = np.zeros((1, robot.nv))
-            row[0, joint.idx_v] = 1.0
-            rows.append(row)
+            res.append([q[model.joints[model.getJointId(t.joint)].idx_q] - t.value])
         else:
             fid = model.getFrameId(t.link, pin.FrameType.BODY)
             pin.updateFramePlacement(model, data, fid)
             res.append(data.oMf[fid].translation - np.asarray(t.xyz, dtype=float))
+    return np.concatenate(res) if res else np.zeros(0)
+
+
+def _target_jacobian(robot: RobotModel, data: pin.Data, targets: Sequence[Target]) -> np.ndarray:
+    """Jacobians (tangent space) of the targets; needs joint Jacobians and frames computed."""
+    model = robot.model
+    rows = []
+    for t in targets:
+        if isinstance(t, JointTarget):
+            row = np.zeros((1, robot.nv))
+            row[0, model.joints[model.getJointId(t.joint)].idx_v] = 1.0
+            rows.append(row)
+        else:
+            fid = model.getFrameId(t.link, pin.FrameType.BODY)
             jac = pin.getFrameJacobian(model, data, fid, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)
             rows.append(jac[:3])
-    if not res:
-        return np.zeros(0), np.zeros((0, robot.nv))
-    return np.concatenate(res), np.vstack(rows)
+    return np.vstack(rows) if rows else np.zeros((0, robot.nv))
 
 
 def _check_targets(robot: RobotModel, targets: Sequence[Target]) -> None:
@@ -114,16 +122,15 @@ def assemble(
     damping = 1e-12
     norm = np.inf
     for it in range(max_iterations + 1):
-        phi = closure_residual(robot, data, q)
-        jac = closure_jacobian(robot, data, q, cdatas)
-        res_t, jac_t = _target_rows(robot, data, q, targets)
-        res = np.concatenate([phi, res_t])
+        phi = closure_residual(robot, data, q)  # the joint placements of q
+        res = np.concatenate([phi, _target_residuals(robot, data, q, targets)])
         norm = float(np.max(np.abs(res))) if res.size else 0.0
         if not np.isfinite(norm):
             break
         if norm <= tolerance:
             return AssemblyResult(q, norm, it)
-        full = np.vstack([jac, jac_t])
+        jac = closure_jacobian(robot, data, q, cdatas)  # the joint Jacobians of q
+        full = np.vstack([jac, _target_jacobian(robot, data, targets)])
         # Levenberg-Marquardt step: (J^T J + mu I) dq = -J^T r
         jtj = full.T @ full
         mu = damping * max(1.0, float(np.trace(jtj)) / robot.nv)

@@ -129,7 +129,9 @@ class ConstrainedDynamics:
         self, jac: np.ndarray, independent: np.ndarray, values: np.ndarray, rhs: np.ndarray
     ) -> np.ndarray:
         independent = np.asarray(independent, dtype=int)
-        dependent = np.setdiff1d(np.arange(self.robot.nv), independent)
+        free = np.ones(self.robot.nv, dtype=bool)
+        free[independent] = False
+        dependent = np.flatnonzero(free)  # setdiff1d's sorting costs ~10x
         out = np.zeros(self.robot.nv)
         out[independent] = values
         jd = jac[:, dependent]
