@@ -8,8 +8,9 @@ frame is not blank, the rods' colour lies where the camera projection of the
 model's rod centrelines says (and nowhere else), and the mode's frame differs
 from the rest pose's by the drawn bending. A third page, the rotary Delta with
 flexible arms at the peak of an arm-bending mode: the arms' blue lies on their
-bent centrelines (42 % of it more than 6 px off the unbent ones), and the rods'
-orange on theirs.
+bent centrelines (within their drawn radius and 3 px; a fifth of it farther off the unbent ones), and the rods'
+orange on theirs. On both robots' pages the camera frames the robot: its pixels
+centred and filling the frame (the camera looks at its bounding box's centre).
 """
 
 from __future__ import annotations
@@ -36,7 +37,7 @@ WIDTH, HEIGHT = 800, 600
 """Viewport [px]."""
 
 FOV_DEG = 75.0
-"""meshcat's default camera: vertical field of view [deg], looking at the origin, z up."""
+"""meshcat's default camera: vertical field of view [deg], z up."""
 
 ROD_LENGTH = DeltaParameters().geometry.rod_length
 """Length of the reference robot's rods [m]."""
@@ -46,9 +47,9 @@ NEAR_PX = 3.0
 (rods are 3-4 px wide; anti-aliasing and rounding add a pixel)."""
 
 
-def project(points: np.ndarray, camera: np.ndarray) -> np.ndarray:
+def project(points: np.ndarray, camera: np.ndarray, target: np.ndarray) -> np.ndarray:
     """Pixel coordinates (u right, v down) of world points [m] in meshcat's default camera."""
-    forward = -camera / np.linalg.norm(camera)
+    forward = (target - camera) / np.linalg.norm(target - camera)
     right = np.cross(forward, [0.0, 0.0, 1.0])
     right /= np.linalg.norm(right)
     up = np.cross(right, forward)
@@ -73,7 +74,7 @@ def centreline_pixels(viewer, q, eta) -> dict[str, np.ndarray]:
         s = np.linspace(0.0, 1.0, 400)
         k = np.linspace(0.0, 1.0, len(pts))
         dense = np.column_stack([np.interp(s, k, pts[:, i]) for i in range(3)])
-        out[name] = project(dense, viewer.camera_position_m)
+        out[name] = project(dense, viewer.camera_position_m, viewer.camera_target_m)
     return out
 
 
@@ -191,6 +192,16 @@ def rotary_shot(tmp_path_factory):
     return viewer, peak.q[0], peak.eta[0], modes.equilibrium, image
 
 
+def radius_px(viewer, q, eta, prefix: str) -> float:
+    """Largest drawn radius [px] of the flexible links named ``prefix...``, nearest the camera."""
+    camera, target = viewer.camera_position_m, viewer.camera_target_m
+    forward = (target - camera) / np.linalg.norm(target - camera)
+    focal = HEIGHT / 2.0 / math.tan(math.radians(FOV_DEG) / 2.0)  # [px]
+    points = viewer.scene.rod_points(q, eta)
+    return max(rod.radius * focal / float(np.min((points[rod.name] - camera) @ forward))
+               for rod in viewer.scene.rods if rod.name.startswith(prefix))
+
+
 def test_rotary_arms_bend_in_the_browser_and_the_rods_follow(rotary_shot):
     """The arms bend on the page where the model says, and the rods follow.
 
@@ -204,12 +215,31 @@ def test_rotary_arms_bend_in_the_browser_and_the_rods_follow(rotary_shot):
     assert len(arms) == 3 and len(rods) == 6
     blue, orange = arm_mask(img), rod_mask(img)
     assert blue.sum() > 300 and orange.sum() > 300, (blue.sum(), orange.sum())
-    near = distance_to(np.argwhere(blue), arms) <= 2 * NEAR_PX  # the arms are thicker
+    wide = NEAR_PX + radius_px(viewer, q, eta, "arm")  # the arms are thicker
+    near = distance_to(np.argwhere(blue), arms) <= wide
     assert near.mean() > 0.9, f"{near.mean():.1%} of arm pixels near the bent arms"
     assert min(rods_found(orange, rods).values()) > 0.6
     unbent = {n: uv for n, uv in centreline_pixels(viewer, rest.q, rest.eta).items()
               if n.startswith("arm")}
     sway = [np.max(np.linalg.norm(arms[n] - unbent[n], axis=1)) for n in arms]
     assert max(sway) > 5.0  # the drawn bending is visible: pixels, not sub-pixel
-    off = distance_to(np.argwhere(blue), unbent) > 2 * NEAR_PX
+    off = distance_to(np.argwhere(blue), unbent) > wide
     assert off.mean() > 0.2, f"{off.mean():.1%} of arm pixels off the unbent arms"
+
+
+CONTROLS_PX = (250, 24)
+"""meshcat's "Open Controls" bar at the page's top right (width, height) [px]."""
+
+
+@pytest.mark.parametrize("kind", ["linear", "rotary"])
+def test_camera_frames_the_robot(shots, rotary_shot, kind):
+    """The robot's pixels are centred in the frame (15 %), fill it (45 %) and are not cut."""
+    img = shots[1]["rest"] if kind == "linear" else rotary_shot[4]
+    drawn = np.any(img < 235, axis=2)
+    drawn[: CONTROLS_PX[1], -CONTROLS_PX[0] :] = False
+    ys, xs = np.nonzero(drawn)
+    centre = np.array([(xs.min() + xs.max()) / 2 / WIDTH, (ys.min() + ys.max()) / 2 / HEIGHT])
+    size = np.array([(xs.max() - xs.min()) / WIDTH, (ys.max() - ys.min()) / HEIGHT])
+    assert np.all(np.abs(centre - 0.5) <= 0.15), f"{kind}: centre at {centre} of the frame"
+    assert size.max() >= 0.45, f"{kind}: the robot spans only {size} of the frame"
+    assert xs.min() > 0 and ys.min() > 0 and xs.max() < WIDTH - 1 and ys.max() < HEIGHT - 1

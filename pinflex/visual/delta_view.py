@@ -37,10 +37,15 @@ PEAK_FRACTION = 0.12
 """Default drawn peak displacement of a mode, as a fraction of the longest flexible link."""
 
 CAMERA_DIRECTION = np.array([1.0, 0.62, 0.5])
-"""Default viewing direction from the origin to the camera (world axes)."""
+"""Default viewing direction from the robot's centre to the camera (world axes)."""
 
-CAMERA_DISTANCE = 1.8
-"""Default camera distance, in units of the robot's largest extent."""
+CAMERA_FOV_DEG = 75.0
+"""meshcat's default camera: its vertical field of view [deg]."""
+
+CAMERA_MARGIN = 1.0
+"""Camera distance from the centre of the robot's bounding box (which it looks at), in
+units of the distance at which the box's circumscribed sphere just fills the frame's
+height: the robot fills most of the frame and stays in it seen from any direction."""
 
 
 @dataclass(frozen=True)
@@ -113,9 +118,10 @@ def delta_viewer(
     else:
         viewer = Viewer(scene, visualizer, decorations=decorations)
     lower, upper = scene.bounds(delta.robot.q_reference)
-    extent = float(np.max(upper - lower))
+    centre, radius = 0.5 * (lower + upper), 0.5 * float(np.linalg.norm(upper - lower))
+    distance = CAMERA_MARGIN * radius / np.sin(np.radians(CAMERA_FOV_DEG) / 2.0)
     direction = CAMERA_DIRECTION / np.linalg.norm(CAMERA_DIRECTION)
-    viewer.set_camera(CAMERA_DISTANCE * extent * direction)
+    viewer.set_camera(centre + distance * direction, centre)
     if mesh is not None:
         viewer.show_mesh("workspace", *mesh)
     return viewer

@@ -69,6 +69,22 @@ class Primitive:
     path: str = ""
 
 
+def half_extents(prim: Primitive) -> np.ndarray:
+    """Half the edges [m] of a primitive's box in its meshcat shape's frame.
+
+    meshcat's box is centred, its cylinder centred on its local y axis, its sphere
+    centred; a mesh counts by its origin (zero).
+    """
+    if prim.kind == "box":
+        return 0.5 * np.asarray(prim.size, dtype=float)
+    if prim.kind == "cylinder":
+        height, radius = prim.size
+        return np.array([radius, 0.5 * height, radius])
+    if prim.kind == "sphere":
+        return np.full(3, prim.size[0])
+    return np.zeros(3)
+
+
 @dataclass(frozen=True)
 class JointMarker:
     """A sphere at a joint centre or a loop-closure point.
@@ -328,6 +344,16 @@ class RobotScene:
         return out
 
     def bounds(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Axis-aligned box [m] around the drawn nodes at ``q`` (lower, upper corners)."""
-        pts = np.array([tf[:3, 3] for tf in self.transforms(q).values()])
-        return pts.min(axis=0), pts.max(axis=0)
+        """Axis-aligned box [m] around the drawn shapes at ``q`` (lower, upper corners).
+
+        The primitives' own boxes (:func:`half_extents`) are included; a mesh, a rod
+        segment and a joint marker count by their origin.
+        """
+        tfs = self.transforms(q)
+        pts = [tf[:3, 3] for tf in tfs.values()]
+        signs = np.array(np.meshgrid([-1, 1], [-1, 1], [-1, 1])).reshape(3, -1).T
+        for prim in self.primitives:
+            tf = tfs[f"visuals/{prim.name}"]
+            pts.extend((tf[:3, :3] @ (signs * half_extents(prim)).T + tf[:3, 3:4]).T)
+        cloud = np.array(pts)
+        return cloud.min(axis=0), cloud.max(axis=0)

@@ -35,6 +35,10 @@ REPETITIONS = 10_000
 WORKSPACE_RGBA = (0.3, 0.55, 0.95, 0.18)
 """Colour and opacity of the workspace surface."""
 
+WORLD_NODES = ("/meshcat", "/Grid", "/Axes")
+"""meshcat's nodes of the drawn world (the robot, meshcat's grid and axes), shifted
+together by :meth:`Viewer.set_camera` to bring its target to meshcat's orbit centre."""
+
 
 @dataclass(frozen=True)
 class ColourRange:
@@ -97,6 +101,7 @@ class Viewer:
         self.root = self.vis[prefix]
         self.colours: ColourRange | None = None
         self.camera_position_m: np.ndarray | None = None  # None: meshcat's default camera
+        self.camera_target_m = np.zeros(3)  # the world point the camera looks at [m]
         if not decorations:
             for path in ("/Background", "/Grid", "/Axes"):
                 self.vis[path].set_property("visible", False)
@@ -258,10 +263,25 @@ class Viewer:
         )
         self.root[name].set_object(geom, material)
 
-    def set_camera(self, position_m: np.ndarray) -> None:
-        """Put the camera at a world position [m]; it looks at the world origin, z up."""
-        x, y, z = (float(v) for v in position_m)
-        self.camera_position_m = np.array([x, y, z])
+    def set_camera(
+        self, position_m: np.ndarray, target_m: np.ndarray | None = None
+    ) -> None:
+        """Put the camera at a world position [m], looking at ``target_m`` [m] (default the origin), z up.
+
+        meshcat's orbit controls (its 0.3 viewer has no command to move their
+        target) look at and orbit about the origin of its scene; so the drawn world,
+        the robot with the grid and the axes at the world origin, is shifted by
+        ``-target_m`` there and the camera put at ``position_m - target_m``. The
+        static page replays the same transforms: it shows the same view.
+        """
+        position = np.array([float(v) for v in position_m])
+        target = np.zeros(3) if target_m is None else np.array([float(v) for v in target_m])
+        self.camera_position_m, self.camera_target_m = position, target
+        shift = np.eye(4)
+        shift[:3, 3] = -target
+        for path in WORLD_NODES:
+            self.vis[path].set_transform(shift)
+        x, y, z = position - target
         # the camera lives in meshcat's y-up frame "rotated" (x, y, z)_world = (x, -z, y)_local
         self.vis["/Cameras/default/rotated/<object>"].set_property("position", [x, z, -y])
 
