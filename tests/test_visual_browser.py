@@ -8,9 +8,10 @@ frame is not blank, the rods' colour lies where the camera projection of the
 model's rod centrelines says (and nowhere else), and the mode's frame differs
 from the rest pose's by the drawn bending. A third page, the rotary Delta with
 flexible arms at the peak of an arm-bending mode: the arms' blue lies on their
-bent centrelines (within their drawn radius and 3 px; a fifth of it farther off the unbent ones), and the rods'
-orange on theirs. On both robots' pages the camera frames the robot: its pixels
-centred and filling the frame (the camera looks at its bounding box's centre).
+bent centrelines (within their drawn radius and 3 px; a fifth of it farther off the
+unbent ones), and the rods' orange on theirs. On both robots' pages the camera
+frames the robot: its pixels centred and filling the frame (the camera looks at its
+bounding box's centre).
 """
 
 from __future__ import annotations

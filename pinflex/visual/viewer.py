@@ -266,7 +266,9 @@ class Viewer:
     def set_camera(
         self, position_m: np.ndarray, target_m: np.ndarray | None = None
     ) -> None:
-        """Put the camera at a world position [m], looking at ``target_m`` [m] (default the origin), z up.
+        """Put the camera at a world position [m], looking at ``target_m`` [m], z up.
+
+        ``target_m`` defaults to the world origin.
 
         meshcat's orbit controls (its 0.3 viewer has no command to move their
         target) look at and orbit about the origin of its scene; so the drawn world,
