@@ -16,7 +16,12 @@ must agree with the warm result there to :data:`BRANCH_TOLERANCE` in the tangent
 space (another branch differs by a finite angle). A segment whose warm steps fail,
 need more than :data:`WARM_ITERATIONS` iterations or end on another branch is
 assembled cold, sample by sample: its configurations and refusals are then
-exactly the cold start's, in the same order.
+exactly the cold start's, in the same order. Inside an agreeing segment a sample
+is taken from the warm start alone: the cold start's configuration to Newton's
+tolerance wherever the cold start converges, as it does all along a path from
+the robot's home; a sample between two agreeing ends that the cold start alone
+would fail to converge to is the one case where the two differ (the path reaches
+it continuously: the continuation takes it).
 """
 
 from __future__ import annotations
