@@ -7,7 +7,8 @@ actuator positions by warm-started Newton assemblies. Independent checks:
   (``pinflex.rotary``), along the paths the workspace check samples (a move from
   home and the standard pick-and-place cycle): positions, rates and
   accelerations;
-- against the cold start sample by sample (the robot's branch kept);
+- against the cold start sample by sample (the robot's branch kept), also up to the
+  workspace's edge;
 - a segment whose warm end is on another branch than the cold start, or whose
   warm step fails, is taken from the cold start exactly;
 - the cost: one cold start per segment, not one per sample.
@@ -97,6 +98,18 @@ def test_continuation_is_the_cold_start(robots, paths, warm):
     for k in range(0, len(poses), 25):
         assert np.max(np.abs(warm["pick_and_place"][0][k] - generic.configuration(poses[k]))) \
             <= ANGLE_TOLERANCE
+
+
+def test_continuation_to_the_edge_of_the_workspace_is_the_cold_start(robots):
+    """Along x from home up to 5 mm from the reach limit (0.455 m), where the arms turn fastest."""
+    _, generic = robots
+    poses = np.asarray(generic.home_pose) + np.linspace(0.0, 0.45, 451)[:, None] * [1, 0, 0]
+    qs = dict(along(poses, generic.configuration, generic._warm_configuration,
+                    generic.robot.model))
+    for k in range(0, len(poses), 15):
+        assert np.max(np.abs(qs[k] - generic.configuration(poses[k]))) <= ANGLE_TOLERANCE
+    with pytest.raises(UnreachablePoseError):  # the limit: the cold start refuses 0.455 m
+        generic.configuration(poses[0] + [0.455, 0.0, 0.0])
 
 
 @pytest.mark.parametrize("name", ["move", "pick_and_place"])
