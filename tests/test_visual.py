@@ -346,6 +346,32 @@ def test_recorder_keeps_the_latest_state():
     assert kinds == ["set_object"] and rec.commands_sent == 5
 
 
+def test_camera_target_is_the_page_centre(scene):
+    """The page shifts the drawn world by -target and puts the camera at position - target.
+
+    meshcat's orbit controls look at its scene's origin, so the target is the view's
+    centre (the browser test measures the robot there); the scene's bounds include
+    the primitives' own boxes (the linear Delta's rails: 0.6 m cylinders, whose
+    centres span 0.14 m in z: the box spans 0.6 m).
+    """
+    viewer = Viewer(scene)
+    position, target = np.array([1.0, 0.5, 0.2]), np.array([0.1, -0.2, -0.4])
+    viewer.set_camera(position, target)
+    cmds = _commands(viewer.html())
+    moved = {c["path"]: np.asarray(c["matrix"])[12:15] for c in cmds
+             if c["type"] == "set_transform" and c["path"] in ("/meshcat", "/Grid", "/Axes")}
+    assert len(moved) == 3 and all(np.allclose(t, -target) for t in moved.values())
+    camera = next(c["value"] for c in cmds if c["type"] == "set_property"
+                  and c["path"] == "/Cameras/default/rotated/<object>")
+    x, y, z = position - target
+    assert np.allclose(camera, [x, z, -y])
+    assert np.array_equal(viewer.camera_target_m, target)
+    lower, upper = scene.bounds(scene.robot.q_reference)
+    origins = np.array([tf[:3, 3] for tf in scene.transforms(scene.robot.q_reference).values()])
+    assert np.all(lower <= origins.min(axis=0)) and np.all(upper >= origins.max(axis=0))
+    assert upper[2] - lower[2] == pytest.approx(0.6, abs=1e-9)  # a rail's length
+
+
 # ------------------------------------------------------------------ simulation files
 def _write_simulation(path, delta, n=21, **override):
     t = np.linspace(0.0, 0.2, n)
