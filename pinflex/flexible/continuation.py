@@ -4,8 +4,8 @@ A robot without closed forms assembles a configuration by the general Newton
 assembly from its reference configuration (the *cold start*), several iterations
 per position. A path is sampled densely (the workspace check of a move takes
 thousands of samples), so :func:`along` starts each sample's Newton from the
-previous sample's configuration instead (the *warm start*): one or two
-iterations.
+previous sample's configuration instead (the *warm start*; extrapolated from
+the two before it along the position step): one or two iterations.
 
 A parallel robot takes one end-effector position in several assembly modes; the
 robot's own is the one its cold start finds. A warm start follows the branch it
@@ -18,10 +18,10 @@ need more than :data:`WARM_ITERATIONS` iterations or end on another branch is
 assembled cold, sample by sample: its configurations and refusals are then
 exactly the cold start's, in the same order. Inside an agreeing segment a sample
 is taken from the warm start alone: the cold start's configuration to Newton's
-tolerance wherever the cold start converges, as it does all along a path from
-the robot's home; a sample between two agreeing ends that the cold start alone
-would fail to converge to is the one case where the two differ (the path reaches
-it continuously: the continuation takes it).
+tolerance wherever the cold start converges (as it did at every sample of the
+tests' paths, up to the workspace's edge); a sample between two agreeing ends
+that the cold start alone would fail to converge to is the one case where the two
+differ (the path reaches it continuously: the continuation takes it).
 """
 
 from __future__ import annotations
