@@ -47,8 +47,15 @@ integrator chain of ``sigma``, the motion is discretized exactly (the jerk held
 on each interval; closed forms in ``phi_k`` functions), so every output of every
 path model at every knot and interval midpoint -- armature voltages, currents,
 motor speeds, rod midspan bending, and ``sigma`` itself, kept in ``[0, 1]`` -- is
-affine in the jerks; so is each mode's amplitude at ``T`` about the final
-equilibrium, ``a_k = xi_k(T) + f0_k / lambda_k``. The residual vibration that
+affine in the jerks; each mode's amplitude at ``T`` about the final
+equilibrium, ``a_k = xi_k(T) + f0_k / lambda_k``, is linear in them once the move
+ends at rest: ``a_k = -alpha_k int_0^T e^{lambda_k (T - t)} j(t) dt`` with
+``alpha_k = -(f0_k / lambda_k + f1_k) / lambda_k^2`` (:func:`_final_amplitudes`;
+the jerks are corrected onto the end at rest exactly). This form is the
+well-conditioned one: in ``xi_k(T) + f0_k / lambda_k`` every jerk's coefficient
+and the offset are of the size of the whole move (on the rotary Delta's 305 mm
+move 1e5 times the 2 um bound) and cancel to the bound, where here an early
+jerk's coefficient is what of its effect has not decayed by ``T``. The residual vibration that
 :func:`~pinflex.motion.shaping.verify_move` measures (after the servo's
 settling ``t_s``) is bounded by ``sum_k c_k e^{Re(lambda_k) t_s} |a_k|``
 (triangle inequality): ``c_k = 2 |C_y v_k|`` for an oscillatory pair, and for a
@@ -58,7 +65,9 @@ projections of ``a_k`` on four directions 45 degrees apart lie in ``[-t_k,
 t_k]``: linear constraints. A move time is feasible when some jerks keep every
 model's bound at most the residual bound within the limits (of those, the
 problem takes the least mean bound over the models); a solver's optimum is
-accepted only if its point meets the rows (:data:`FEASIBILITY_TOL`). The least
+accepted only if its point meets the output rows (:data:`FEASIBILITY_TOL`) and
+the residual bound recomputed from its jerks with the whole amplitudes
+(:data:`DROP_TOL`) is within the bound. The least
 feasible ``T`` is found by bisection to :data:`TIME_RTOL`.
 
 Limits (:class:`MotionLimits`): ``|armature voltage| <= U_max`` (the drive's
@@ -124,9 +133,10 @@ PLAN_MARGIN = 0.9
 clips at U_max on the simulation, and a clipped drive rings far beyond the model."""
 
 FEASIBILITY_TOL = 1e-6
-"""Largest violation of a row (each scaled to a largest coefficient of 1) that a solver's
-solution may have to be accepted [-]. (HiGHS's simplex optimum of the reference robot's
-115.7 mm move across its pick-and-place cycle in 0.8 s missed 1e-7 by 5.6e-7, which
+"""Largest violation of an output row (each scaled to a largest coefficient of 1) that a
+solver's solution may have to be accepted [-] (the residual is recomputed instead).
+(HiGHS's simplex optimum of the reference robot's 115.7 mm move across its
+pick-and-place cycle in 0.8 s missed 1e-7 by 5.6e-7, which
 left the bisection a 1.03 s move where 0.6 s is feasible; 1e-6 of a limit is far below
 what the nonlinear check measures.)"""
 
