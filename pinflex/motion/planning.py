@@ -140,11 +140,14 @@ pick-and-place cycle in 0.8 s missed 1e-7 by 5.6e-7, which
 left the bisection a 1.03 s move where 0.6 s is feasible; 1e-6 of a limit is far below
 what the nonlinear check measures.)"""
 
-DROP_TOL = 1e-9
+DROP_TOL = 1e-6
 """Coefficients of a residual row below this fraction of its largest (or of its ``t_k``'s)
-are left out of the linear program [-]: HiGHS ignores them anyway (its
-``small_matrix_value``), and the accepted residual is recomputed from the whole
-amplitudes (:meth:`MovePlanner._residual_share`)."""
+are left out of the linear program [-]: the decayed effect of early jerks on a mode's
+amplitude at ``T``. The accepted residual is recomputed from the whole amplitudes
+(:meth:`MovePlanner._residual_share`), so a point the pruned rows admit but the whole
+ones do not is refused, never accepted. (HiGHS ignores coefficients below 1e-9 itself;
+at 1e-9 the printer's 30 mm move took HiGHS twice the simplex time of 1e-6, its dual
+simplex ending "Unknown" where 1e-6 proves the time infeasible.)"""
 
 MIN_DURATION_S = 1e-3
 """Shortest move time the bisection tries [s] (below it the jerk intervals are shorter
