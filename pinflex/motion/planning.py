@@ -750,7 +750,9 @@ class MovePlanner:
                         ) -> list[tuple[np.ndarray, np.ndarray, np.ndarray]]:
         """Per model variant: mode amplitudes per scaled jerk (m, N), offsets (m,), weights (m,).
 
-        A weight is the end-effector residual per unit amplitude, over the bound.
+        A weight is the end-effector residual per unit amplitude, over the bound. The
+        offsets are zero: the amplitudes are in the offset-free form of
+        :func:`_final_amplitudes`, exact at an end at rest.
         """
         n, h = self.intervals, duration / self.intervals
         unit = duration**-3
