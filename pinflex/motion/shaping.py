@@ -601,7 +601,10 @@ def residual_after(t: np.ndarray, platform: np.ndarray, start: float,
     return window_measures(t, platform, start, window)[0]
 
 
-def _peaks(cs: CoupledSystem, y: np.ndarray) -> tuple[float, float, float, float]:
+def drive_peaks(cs: CoupledSystem, y: np.ndarray) -> tuple[float, float, float, float]:
+    """Largest absolute motor current [A], armature voltage [V], motor speed [rad/s] and
+    rod midspan deflection [m] (NaN without flexible links) of a simulation's outputs ``y``.
+    """
     names = list(cs.output_names)
     n = cs.n_chains
 
@@ -657,7 +660,7 @@ def verify_move(cs: CoupledSystem, trajectory: Trajectory, window: float = DEFAU
     res = simulate(cs, span, op, reference_function(cs, op, trajectory),
                    sample_rate_hz=sample_rate_hz, jit=jit, method="rk4")
     vibration, creep = window_measures(res.t, res.y[:, :3], arrival + settle, window)
-    return MoveCheck(arrival, settle, vibration, creep, *_peaks(cs, res.y), "rk4"), res
+    return MoveCheck(arrival, settle, vibration, creep, *drive_peaks(cs, res.y), "rk4"), res
 
 
 def linear_response(cs: CoupledSystem, trajectory: Trajectory, duration: float,
@@ -752,6 +755,7 @@ __all__ = [
     "ShaperDesign",
     "command_derivatives",
     "design_for_bands",
+    "drive_peaks",
     "excited_modes",
     "grid_duration",
     "linear_residuals",
