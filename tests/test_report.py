@@ -18,6 +18,7 @@ from pinflex.report.trends import AGREES, DISAGREES, PARTLY
 PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
 
 EXPECTED_FIGURES = {
+    "motion_comparison.png",
     "fig14_velocity_loop_frf.png", "fig15_velocity_loop_step.png",
     "fig16_velocity_loop_step_psd.png", "fig17_position_loop_frf.png",
     "fig18_position_loop_step.png", "fig19_position_loop_step_psd.png",

@@ -211,8 +211,65 @@ def shaper_sensitivity(curves: Sequence[SensitivityCurve], title: str) -> Figure
     return _done(fig)
 
 
+def _bar(ax, x: float, value: float, ceiling: float, width: float, label: str,
+         color: str, hatch: str | None = None) -> None:
+    """One bar; a NaN value (nothing found up to ``ceiling``) is drawn hatched at the ceiling."""
+    found = bool(np.isfinite(value))
+    ax.bar(x, value if found else ceiling, width, label=label, color=color,
+           hatch=hatch if found else "//", edgecolor="0.2" if not found else None, lw=0.5)
+    if not found:
+        ax.annotate(">", (x, ceiling), ha="center", va="bottom", fontsize=8)
+
+
+def move_comparison(entry: dict) -> Figure:
+    """Move time at equal residual and residual at equal time of each compared move.
+
+    ``entry`` is :meth:`pinflex.report.motion.MotionComparison.to_dict`: the upper
+    axes give, per move, the shaped move's time ``T`` and the shortest S-curve with its
+    residual, and (when planned) the planned move's time and the shortest S-curve with
+    its residual (hatched at the search's ceiling when no S-curve up to it has that
+    residual); the lower axes the residual vibration of the S-curve and of the shaped
+    move at equal time ``T`` (log scale).
+    """
+    moves = entry["moves"]
+    fig, (ax_t, ax_r) = _figure(2, 6.4, sharex=True)
+    x = np.arange(len(moves))
+    planned = any(m["planned"] is not None for m in moves)
+    n = 4 if planned else 2
+    w = 0.8 / n
+    for i, m in enumerate(moves):
+        first = i == 0
+        ceiling = m["searched_up_to_s"] * 1e3
+        _bar(ax_t, x[i] - 0.4 + 0.5 * w, 1e3 * m["shaped"]["duration_s"], ceiling, w,
+             "shaped" if first else "_", "C1")
+        _bar(ax_t, x[i] - 0.4 + 1.5 * w, 1e3 * m["scurve_at_shaped_residual"]["duration_s"],
+             ceiling, w, "S-curve, shaped's residual" if first else "_", "C0")
+        p = m["planned"]
+        if p is not None:
+            _bar(ax_t, x[i] - 0.4 + 2.5 * w, 1e3 * p["duration_s"], ceiling, w,
+                 "planned" if first else "_", "C2")
+            _bar(ax_t, x[i] - 0.4 + 3.5 * w, 1e3 * p["scurve_at_planned_residual"]["duration_s"],
+                 1e3 * p["searched_up_to_s"], w, "S-curve, planned's residual" if first else "_",
+                 "C0", hatch="..")
+        ax_r.bar(x[i] - 0.2, 1e6 * m["scurve"]["residual_m"], 0.4,
+                 label="S-curve" if first else "_", color="C0")
+        ax_r.bar(x[i] + 0.2, 1e6 * m["shaped"]["residual_m"], 0.4,
+                 label="shaped" if first else "_", color="C1")
+    ax_t.set_ylabel("move time [ms]")
+    ax_t.set_title("Move time at equal residual vibration (nonlinear simulation)")
+    ax_r.set_yscale("log")
+    ax_r.set_ylabel("residual vibration [um]")
+    ax_r.set_title("Residual vibration at equal move time T")
+    ax_r.set_xticks(x, [m["name"] for m in moves])
+    for ax in (ax_t, ax_r):
+        ax.grid(True, which="both", axis="y", alpha=0.3)
+        ax.legend(fontsize=7)
+    return _done(fig)
+
+
 __all__ = [
     "calibrated_frfs",
+    "move_comparison",
     "loop_frequency_responses",
     "platform_frf",
     "platform_spectra",

@@ -12,6 +12,12 @@ platform FRF of Figure 21 and the calibrations use the robot's own gains. The
 calibrations free :data:`CALIBRATION_FREE` and write ``calibrated_20sim.toml``
 and ``calibrated_adams.toml``.
 
+Beyond the paper, the stage "moves" compares S-curve, input-shaped and planned moves
+(:mod:`pinflex.report.motion`, position loop; ``summary["motion"]``, figure
+``motion_comparison.png``) on any robot with a default workspace box (not a ``[robot]
+urdf`` robot) and ``[drive]`` limits; its size is the resolution's (``full``: every
+move with plans, ``reduced``: one move without, ``quick``: left out).
+
 Any robot kind. On a robot that is not the paper's kind (the linear Delta,
 :func:`~pinflex.tuning.optimize.is_paper_robot`) the same analysis runs at the
 robot's home pose, decided per study (``summary["not_applicable"]`` says why):
@@ -48,7 +54,7 @@ from pinflex.exceptions import ConfigError
 from pinflex.fileio import atomic_write_text, json_text, jsonable
 from pinflex.flexible.robot import robot_of
 from pinflex.plotting import save_figure
-from pinflex.report import figures, studies, trends
+from pinflex.report import figures, motion, studies, trends
 from pinflex.report.paper import (
     DEVIATION_20SIM_ADAMS,
     FREQ_20SIM,
@@ -82,6 +88,7 @@ STAGES = (
     "calibration to the 20-sim pair",
     "calibration to the ADAMS pair",
     "controller tuning against the coupled vibration (beyond the paper)",
+    "moves: S-curve, input-shaped and planned (beyond the paper)",
     "frequency table, trends and summary",
 )
 """The report's stages, in order."""
@@ -94,7 +101,14 @@ Progress = Callable[[int, int, str, float], None]
 class Resolution:
     """Grids and records of the report (``full`` for the report, ``reduced``, ``quick`` for tests).
 
-    ``quick`` also leaves the tuning out (``tuning = False``).
+    ``quick`` also leaves the tuning out (``tuning = False``) and the move comparison
+    (``motion_moves = 0``); ``reduced`` compares one move without a plan.
+
+    Attributes (of the move comparison, :mod:`pinflex.report.motion`):
+        motion_moves: how many moves of :data:`~pinflex.report.motion.MOVE_NAMES` (0:
+            the section is left out).
+        motion_plans: whether each move is also planned (tens of seconds each).
+        motion_scan: S-curve times scanned by the equal-residual searches.
     """
 
     servo_freqs_hz: np.ndarray
@@ -109,6 +123,9 @@ class Resolution:
     sweep_hz: tuple[float, float]
     tuning_worst_poses: int = 0
     tuning: bool = True
+    motion_moves: int = 0
+    motion_plans: bool = False
+    motion_scan: int = motion.DEFAULT_SCAN
 
     @property
     def platform_freqs_hz(self) -> np.ndarray:
@@ -119,9 +136,10 @@ class Resolution:
 
 RESOLUTIONS = {
     "full": Resolution(np.geomspace(0.01, 1e4, 2401), 0.05, 1500.0, 0.4, 20000.0, 1.5,
-                       5000.0, 2.0, 8000.0, (10.0, 1000.0), tuning_worst_poses=2),
+                       5000.0, 2.0, 8000.0, (10.0, 1000.0), tuning_worst_poses=2,
+                       motion_moves=len(motion.MOVE_NAMES), motion_plans=True),
     "reduced": Resolution(np.geomspace(0.01, 1e4, 361), 0.25, 1000.0, 0.1, 10000.0, 1.0,
-                          2500.0, 0.5, 4000.0, (10.0, 1000.0)),
+                          2500.0, 0.5, 4000.0, (10.0, 1000.0), motion_moves=1, motion_scan=6),
     "quick": Resolution(np.geomspace(0.1, 1e4, 121), 0.25, 700.0, 0.05, 5000.0, 0.3,
                         2000.0, 0.25, 2000.0, (10.0, 700.0), tuning=False),
 }
@@ -379,6 +397,18 @@ def run_report(params: RobotFile, out_dir: str | Path, resolution: str = "full",
     stage()
     tuning = _tuning(params, res, out, pose) if res.tuning else None
 
+    # ---- moves, beyond the paper: S-curve, input-shaped and planned
+    stage()
+    moves = None
+    reason = (motion.not_applicable(params) if res.motion_moves
+              else f"left out at resolution {resolution!r}")
+    if reason is None:
+        moves = motion.compare_moves(params, "position", res.motion_moves, res.motion_plans,
+                                     scan=res.motion_scan).to_dict()
+        fig("motion_comparison.png", figures.move_comparison, moves)
+    else:
+        not_applicable["motion"] = reason
+
     # ---- table, trends, summary
     stage()
     frf_hz = [r.frequency_hz for r in frf.resonances]
@@ -436,6 +466,7 @@ def run_report(params: RobotFile, out_dir: str | Path, resolution: str = "full",
         "calibrations": calibrations,
         "trends": [t.to_dict() for t in found],
         "tuning": tuning,
+        "motion": moves,
     }
     if not res.tuning:
         not_applicable["tuning"] = f"left out at resolution {resolution!r}"

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 from typing import Any
 
+from pinflex.report.motion import table
+
 
 def _f(value: Any, digits: int = 4) -> str:
     if value is None:
@@ -151,8 +153,27 @@ def _common(s: dict[str, Any]) -> list[str]:
             out += [f"Robot file with the tuned gains: `{tu['robot_file']}` (positions in "
                     f"{tu['position_unit']}). The linear model knows no voltage limit: large "
                     "steps saturate the drive.", ""]
+    out += _motion(s)
     out += ["## Figures", ""] + [f"![{f}]({f})" for f in s["figures"]] + [""]
     return out
+
+
+def _motion(s: dict[str, Any]) -> list[str]:
+    """The move comparison (beyond the paper), when it ran."""
+    entry = s.get("motion")
+    if not entry:
+        return []
+    lim = entry["limits"]
+    out = ["## Moves: S-curve, input-shaped and planned (beyond the paper)", "",
+           f"Measured on the nonlinear simulation ({entry['loop']} loop). Move time T: the "
+           f"fastest S-curve within {entry['move_fraction']:g} of the drive's limits "
+           f"({lim['voltage_v']:g} V, {lim['current_a']:g} A, {lim['motor_speed_rad_s']:g} "
+           "rad/s) plus the shaper's delay; the shaped move is that S-curve convolved with "
+           "the shaper, so both arrive at T. Equal-residual S-curves are searched from the "
+           f"fastest within {entry['drive_fraction']:g} of the limits; plans bound the "
+           f"residual to {lim['plan_residual_m']:g} m. Times in ms, residuals in um.", ""]
+    header, rows = table(entry)
+    return out + _table(header, rows)
 
 
 __all__ = ["markdown"]
