@@ -99,6 +99,22 @@ def test_calibrated_runs_meet_the_paper_pairs(report):
     assert table[1]["paper_20sim_vs_adams_pct"] == pytest.approx(1.24, abs=0.005)
 
 
+def test_moves_section_compares_one_move_at_reduced_resolution(report):
+    """One move, no plan (reduced); the equal-time pair arrives together; its table in the md."""
+    _, out, _ = report
+    summary = json.loads((out / "summary.json").read_text())
+    entry = summary["motion"]
+    assert entry["loop"] == "position" and len(entry["moves"]) == 1
+    move = entry["moves"][0]
+    assert move["name"] == "short, centre" and move["planned"] is None
+    assert move["shaped"]["duration_s"] == pytest.approx(move["scurve"]["duration_s"], abs=1e-12)
+    assert move["shaped"]["peak_voltage_v"] < entry["limits"]["voltage_v"]
+    assert "motion" not in summary.get("not_applicable", {})
+    assert STAGES[-2] in summary["stage_times_s"]
+    md = (out / "summary.md").read_text()
+    assert "## Moves: S-curve, input-shaped and planned" in md and "| short, centre |" in md
+
+
 def test_every_trend_has_a_verdict_a_figure_and_a_reason(report):
     """Every trend has a verdict a figure and a reason."""
     _, out, _ = report

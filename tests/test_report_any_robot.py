@@ -135,6 +135,7 @@ def test_no_paper_columns_calibrations_or_trends(reports):
             for row in rows:
                 assert not any("paper" in key or "20sim" in key or "adams" in key for key in row)
         assert summary["tuning"] is None and "tuning" in summary["not_applicable"]
+        assert summary["motion"] is None and "quick" in summary["not_applicable"]["motion"]
         assert {"calibrations", "trends", "frequency_table_paper_columns"} <= set(
             summary["not_applicable"])
         text = (out / "summary.md").read_text().split("## Left out on this robot")

@@ -26,14 +26,21 @@ def register(subparsers: argparse._SubParsersAction) -> None:
             "of gain sets around its own gains and the platform x, y and z resonances in the "
             "frequency table, without the paper's columns, calibrations or trend verdicts "
             "(summary.json's not_applicable says why; Figures 14 and 17 need a lumped load, "
-            "which a [robot] urdf robot lacks)."
+            "which a [robot] urdf robot lacks). Beyond the paper: the controller tuning and "
+            "a comparison of moves (short and long, centre and edge of the workspace): the "
+            "S-curve, the S-curve with the pinflex shaper designed for it, and the planned "
+            "move, their move time at equal residual vibration, residual at equal move time "
+            "and peak current and voltage, measured on the nonlinear simulation "
+            "(motion_comparison.png; not on a [robot] urdf robot, which has no default "
+            "workspace box)."
         ),
     )
     add_config(p)
     p.add_argument("--out", required=True, metavar="DIR", help="output directory (created)")
     p.add_argument("--resolution", choices=("full", "reduced", "quick"), default="full",
-                   help="frequency and time grids (reduced: coarser, for quick checks; quick: "
-                        "coarser still, up to 700 Hz, and no tuning stage, for tests)")
+                   help="frequency and time grids (reduced: coarser, for quick checks, one "
+                        "move compared without a plan; quick: coarser still, up to 700 Hz, "
+                        "no tuning and no move comparison, for tests)")
     p.add_argument("--json", action="store_true",
                    help="print the summary as one JSON object on standard output")
     add_progress_option(p)
