@@ -33,7 +33,8 @@ Run: `python examples/motion_comparison.py [ROBOT.toml | rotary] [--loop LOOP]
 loop (its header says why); another robot runs the position loop unless `--loop`
 says otherwise. The whole set with plans takes minutes (every planned move is
 tens of seconds; the first run also compiles the simulation, then it is cached);
-`--reduced` compares the first move without a plan (seconds).
+`--reduced` compares the first move without a plan, with coarser searches
+(seconds; `pinflex report --resolution reduced` runs the same).
 """
 
 from __future__ import annotations
@@ -41,14 +42,10 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from pinflex.report.motion import compare_moves, text_table
+from pinflex.report.motion import FULL, REDUCED, compare_moves, text_table
 from pinflex.robot_file import load_robot_file, robot_file_from_dict
 
 PRINTER = Path(__file__).resolve().parent / "printer_delta.toml"
-
-REDUCED = {"moves": 1, "plans": False, "scan": 6}
-"""What ``--reduced`` compares: the first move, no plan, a coarser S-curve scan."""
-
 
 def main() -> None:
     """Print the comparison table."""
@@ -64,8 +61,7 @@ def main() -> None:
     else:
         params = load_robot_file(PRINTER if args.robot is None else args.robot)
     loop = args.loop or ("velocity" if args.robot is None else "position")
-    options = REDUCED if args.reduced else {}
-    result = compare_moves(params, loop, **options).to_dict()
+    result = compare_moves(params, loop, REDUCED if args.reduced else FULL).to_dict()
     limits = result["limits"]
     print(f"{args.robot or PRINTER.name}, {loop} loop; drive limits {limits['voltage_v']:g} V, "
           f"{limits['current_a']:g} A, {limits['motor_speed_rad_s']:g} rad/s; times [ms], "

@@ -602,8 +602,11 @@ def residual_after(t: np.ndarray, platform: np.ndarray, start: float,
 
 
 def drive_peaks(cs: CoupledSystem, y: np.ndarray) -> tuple[float, float, float, float]:
-    """Largest absolute motor current [A], armature voltage [V], motor speed [rad/s] and
-    rod midspan deflection [m] (NaN without flexible links) of a simulation's outputs ``y``.
+    """The drive's and the rods' peaks of a simulation's outputs ``y``.
+
+    Returns:
+        The largest absolute motor current [A], armature voltage [V], motor speed
+        [rad/s] and rod midspan deflection [m] (NaN without flexible links).
     """
     names = list(cs.output_names)
     n = cs.n_chains

@@ -48,7 +48,13 @@ from pinflex.coupled.system import CoupledSystem
 from pinflex.exceptions import ConfigError
 from pinflex.flexible.robot import Robot, robot_of
 from pinflex.motion.plan_defaults import DEFAULT_INTERVALS
-from pinflex.motion.planning import PLAN_MARGIN, MotionLimits, plan_move, shortest_scurve
+from pinflex.motion.planning import (
+    PLAN_MARGIN,
+    TIME_RTOL,
+    MotionLimits,
+    plan_move,
+    shortest_scurve,
+)
 from pinflex.motion.reach import REACH_ERRORS, first_unreachable, largest_scale
 from pinflex.motion.shaping import (
     MoveCheck,
@@ -113,6 +119,35 @@ DEFAULT_GRID = (3, 3, 2)
 
 DEFAULT_SCAN = 10
 """S-curve times scanned before the bisection of an equal-residual search."""
+
+
+@dataclass(frozen=True)
+class ComparisonSize:
+    """How much of the comparison runs.
+
+    Attributes:
+        moves: how many moves of :data:`MOVE_NAMES`, from the first.
+        plans: whether each move is also planned (tens of seconds each).
+        scan: S-curve times scanned by the equal-residual searches.
+        rtol: relative width of their final bisection bracket [-].
+        grid: the workspace grid (points along x, y, z of the kind's box) the shapers
+            cover.
+        intervals: jerk intervals of the planned moves.
+    """
+
+    moves: int = len(MOVE_NAMES)
+    plans: bool = True
+    scan: int = DEFAULT_SCAN
+    rtol: float = TIME_RTOL
+    grid: tuple[int, int, int] = DEFAULT_GRID
+    intervals: int = DEFAULT_INTERVALS
+
+
+FULL = ComparisonSize()
+"""Every move, with plans."""
+
+REDUCED = ComparisonSize(moves=1, plans=False, scan=4, rtol=0.05)
+"""The first move without a plan, coarser searches (seconds: tests, quick looks)."""
 
 
 @dataclass(frozen=True)
@@ -353,9 +388,13 @@ def comparison_moves(params: RobotFile, count: int = len(MOVE_NAMES)) -> tuple[l
                    centre: np.ndarray = centre) -> np.ndarray:
             return centre + k * ((a + s * (b - a)) - centre)
 
+        if first_unreachable(robot, centre[None]) is not None:
+            raise ConfigError(f"the {name} move's centre {centre.tolist()} m is outside the "
+                              "robot's workspace: its kind's box does not fit its reach",
+                              key="moves")
         scale = 1.0
         if first_unreachable(robot, points(1.0)) is not None:
-            scale = REACH_MARGIN * largest_scale(robot, points, "moves", name)
+            scale = REACH_MARGIN * largest_scale(robot, points, "moves", float(count))
         out.append(MoveSpec(name, centre + scale * (a - centre), centre + scale * (b - centre),
                             scale))
     return out, h
@@ -445,7 +484,8 @@ def drive_limited_time(cs: CoupledSystem, move: MoveSpec, limits: MotionLimits,
 
 def compare_move(cs: CoupledSystem, move: MoveSpec, limits: MotionLimits,
                  workspace: np.ndarray, plan: bool = True, scan: int = DEFAULT_SCAN,
-                 intervals: int = DEFAULT_INTERVALS) -> MoveComparison:
+                 intervals: int = DEFAULT_INTERVALS, rtol: float = TIME_RTOL
+                 ) -> MoveComparison:
     """The S-curve, the shaped and (``plan``) the planned move of ``move`` compared.
 
     Args:
@@ -456,6 +496,7 @@ def compare_move(cs: CoupledSystem, move: MoveSpec, limits: MotionLimits,
         plan: whether to plan the move (tens of seconds each).
         scan: S-curve times scanned by the equal-residual searches.
         intervals: jerk intervals of the planned move.
+        rtol: relative width of the searches' final bisection bracket [-].
     """
     t_drive, t_base = drive_limited_time(cs, move, limits, (DRIVE_FRACTION, MOVE_FRACTION))
     fastest = PointToPoint(move.start, move.target, t_base, "scurve")
@@ -471,34 +512,31 @@ def compare_move(cs: CoupledSystem, move: MoveSpec, limits: MotionLimits,
 
     def search(residual: float) -> Measured:
         return Measured.of_search(shortest_scurve(cs, move.start, move.target, residual,
-                                                  t_min=t_drive, t_max=t_max, scan=scan))
+                                                  t_min=t_drive, t_max=t_max, scan=scan,
+                                                  rtol=rtol))
 
     planned = None
     if plan:
-        p = plan_move(cs, move.start, move.target, limits, intervals=intervals, guess=t_drive)
+        p = plan_move(cs, move.start.tolist(), move.target.tolist(), limits,
+                      intervals=intervals, guess=t_drive)
         planned = Planned(Measured.of(p.duration, p.check), p.met,
                           search(p.check.residual_vibration), t_max)
-    return MoveComparison(move, t_drive, t_base, design.kind, tuple(design.shaper.frequencies_hz), delay,
-                          plain_m, shaped_m, search(shaped_m.residual_m), t_max, planned)
+    return MoveComparison(move, t_drive, t_base, design.kind,
+                          tuple(design.shaper.frequencies_hz), delay, plain_m, shaped_m,
+                          search(shaped_m.residual_m), t_max, planned)
 
 
-def compare_moves(params: RobotFile, loop: str = "position", moves: int = len(MOVE_NAMES),
-                  plans: bool = True, bound_m: float = PLAN_BOUND_M,
-                  grid: tuple[int, int, int] = DEFAULT_GRID, scan: int = DEFAULT_SCAN,
-                  intervals: int = DEFAULT_INTERVALS,
+def compare_moves(params: RobotFile, loop: str = "position", size: ComparisonSize = FULL,
+                  bound_m: float = PLAN_BOUND_M,
                   progress: Callable[[str], None] | None = None) -> MotionComparison:
-    """The comparison of the first ``moves`` moves of :data:`MOVE_NAMES` on a robot.
+    """The comparison of the first ``size.moves`` moves of :data:`MOVE_NAMES` on a robot.
 
     Args:
         params: the robot file (any kind with a default workspace box and ``[drive]``
             limits: :func:`not_applicable`).
         loop: the servo configuration.
-        moves: how many moves of :data:`MOVE_NAMES`.
-        plans: whether to plan each move too.
+        size: how much runs (:data:`FULL`, :data:`REDUCED`).
         bound_m: residual vibration bound of the plans [m].
-        grid: the workspace grid the shapers cover.
-        scan: S-curve times scanned by the equal-residual searches.
-        intervals: jerk intervals of the planned moves.
         progress: called with each move's name before it runs.
 
     Raises:
@@ -510,13 +548,14 @@ def compare_moves(params: RobotFile, loop: str = "position", moves: int = len(MO
                           f"{reason}", key="robot")
     cs = CoupledSystem(params, loop)
     limits = MotionLimits.from_robot(cs, bound_m)
-    specs, h = comparison_moves(params, moves)
-    poses = workspace_poses(params, grid)
+    specs, h = comparison_moves(params, size.moves)
+    poses = workspace_poses(params, size.grid)
     out = []
     for spec in specs:
         if progress is not None:
             progress(spec.name)
-        out.append(compare_move(cs, spec, limits, poses, plans, scan, intervals))
+        out.append(compare_move(cs, spec, limits, poses, size.plans, size.scan, size.intervals,
+                                size.rtol))
     return MotionComparison(loop, limits, h, poses, tuple(out))
 
 
@@ -567,7 +606,8 @@ def text_table(entry: dict, names: Sequence[str] | None = None) -> str:
     return "\n".join(lines)
 
 
-__all__ = ["DRIVE_FRACTION", "MOVE_NAMES", "PLAN_BOUND_M", "Measured", "MotionComparison",
+__all__ = ["DRIVE_FRACTION", "FULL", "MOVE_FRACTION", "MOVE_NAMES", "PLAN_BOUND_M", "REDUCED",
+           "ComparisonSize", "Measured", "MotionComparison",
            "MoveComparison", "MoveSpec", "Planned", "compare_move", "compare_moves",
            "comparison_moves", "drive_limited_time", "not_applicable", "reachable_poses",
            "table", "text_table", "workspace_poses"]

@@ -102,13 +102,8 @@ class Resolution:
     """Grids and records of the report (``full`` for the report, ``reduced``, ``quick`` for tests).
 
     ``quick`` also leaves the tuning out (``tuning = False``) and the move comparison
-    (``motion_moves = 0``); ``reduced`` compares one move without a plan.
-
-    Attributes (of the move comparison, :mod:`pinflex.report.motion`):
-        motion_moves: how many moves of :data:`~pinflex.report.motion.MOVE_NAMES` (0:
-            the section is left out).
-        motion_plans: whether each move is also planned (tens of seconds each).
-        motion_scan: S-curve times scanned by the equal-residual searches.
+    (``motion = None``); ``reduced`` compares one move without a plan
+    (:data:`pinflex.report.motion.REDUCED`), ``full`` every move with plans.
     """
 
     servo_freqs_hz: np.ndarray
@@ -123,9 +118,7 @@ class Resolution:
     sweep_hz: tuple[float, float]
     tuning_worst_poses: int = 0
     tuning: bool = True
-    motion_moves: int = 0
-    motion_plans: bool = False
-    motion_scan: int = motion.DEFAULT_SCAN
+    motion: motion.ComparisonSize | None = None
 
     @property
     def platform_freqs_hz(self) -> np.ndarray:
@@ -137,9 +130,9 @@ class Resolution:
 RESOLUTIONS = {
     "full": Resolution(np.geomspace(0.01, 1e4, 2401), 0.05, 1500.0, 0.4, 20000.0, 1.5,
                        5000.0, 2.0, 8000.0, (10.0, 1000.0), tuning_worst_poses=2,
-                       motion_moves=len(motion.MOVE_NAMES), motion_plans=True),
+                       motion=motion.FULL),
     "reduced": Resolution(np.geomspace(0.01, 1e4, 361), 0.25, 1000.0, 0.1, 10000.0, 1.0,
-                          2500.0, 0.5, 4000.0, (10.0, 1000.0), motion_moves=1, motion_scan=6),
+                          2500.0, 0.5, 4000.0, (10.0, 1000.0), motion=motion.REDUCED),
     "quick": Resolution(np.geomspace(0.1, 1e4, 121), 0.25, 700.0, 0.05, 5000.0, 0.3,
                         2000.0, 0.25, 2000.0, (10.0, 700.0), tuning=False),
 }
@@ -400,14 +393,13 @@ def run_report(params: RobotFile, out_dir: str | Path, resolution: str = "full",
     # ---- moves, beyond the paper: S-curve, input-shaped and planned
     stage()
     moves = None
-    reason = (motion.not_applicable(params) if res.motion_moves
-              else f"left out at resolution {resolution!r}")
-    if reason is None:
-        moves = motion.compare_moves(params, "position", res.motion_moves, res.motion_plans,
-                                     scan=res.motion_scan).to_dict()
-        fig("motion_comparison.png", figures.move_comparison, moves)
-    else:
+    if res.motion is None:
+        not_applicable["motion"] = f"left out at resolution {resolution!r}"
+    elif (reason := motion.not_applicable(params)) is not None:
         not_applicable["motion"] = reason
+    else:
+        moves = motion.compare_moves(params, "position", res.motion).to_dict()
+        fig("motion_comparison.png", figures.move_comparison, moves)
 
     # ---- table, trends, summary
     stage()

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from typing import Any
 
-from pinflex.report.motion import table
+from pinflex.report import motion
 
 
 def _f(value: Any, digits: int = 4) -> str:
@@ -172,7 +172,7 @@ def _motion(s: dict[str, Any]) -> list[str]:
            "the shaper, so both arrive at T. Equal-residual S-curves are searched from the "
            f"fastest within {entry['drive_fraction']:g} of the limits; plans bound the "
            f"residual to {lim['plan_residual_m']:g} m. Times in ms, residuals in um.", ""]
-    header, rows = table(entry)
+    header, rows = motion.table(entry)
     return out + _table(header, rows)
 
 
