@@ -518,7 +518,7 @@ def compare_move(cs: CoupledSystem, move: MoveSpec, limits: MotionLimits,
     planned = None
     if plan:
         p = plan_move(cs, move.start.tolist(), move.target.tolist(), limits,
-                      intervals=intervals, guess=t_drive)
+                      intervals=intervals)
         planned = Planned(Measured.of(p.duration, p.check), p.met,
                           search(p.check.residual_vibration), t_max)
     return MoveComparison(move, t_drive, t_base, design.kind,
