@@ -9,8 +9,9 @@ workspace grid, `pinflex.motion.shaping`):
 
 * **move time**: `T_base` is the least S-curve time whose peak armature voltage,
   current and motor speed stay within half of the robot file's `[drive]`
-  limits on the nonlinear simulation; the comparison's move time is
-  `T = T_base + delay`, the shaper's delay added. Every move stays inside the
+  limits on the nonlinear simulation (or the shaper's delay, if that is
+  longer); the comparison's move time is `T = T_base + delay`, the shaper's
+  delay added. Every move stays inside the
   drive's voltage: a saturated drive rings far beyond the linear model, shaped
   or not (a 113 mm move at the printer's edge in 0.2 s clips its 24 V and rings
   20x more than the model predicts);

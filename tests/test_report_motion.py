@@ -144,6 +144,7 @@ def test_move_times_come_from_the_drive(edge, printer, specs):
         return _ratio(verify_move(cs, PointToPoint(spec.start, spec.target, t, "scurve"))[0],
                       limits)
 
+    assert c.base_time_s > c.delay_s  # the drive sets the base (not the delay's floor)
     assert ratio(c.base_time_s) <= motion.MOVE_FRACTION * (1.0 + PEAK_SLACK)
     assert ratio(c.base_time_s * (1.0 - 2.0 * motion.DRIVE_RTOL)) > motion.MOVE_FRACTION
     # every compared move stays inside the drive's voltage (a saturated drive rings)

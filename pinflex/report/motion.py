@@ -17,14 +17,18 @@ robot file's ``[drive]`` limits on the nonlinear simulation (a saturated drive
 rings far beyond the linear model, shaped or not: a 113 mm move at the printer's
 edge in 0.2 s clips its 24 V and rings 20x more than the model says). The shaper
 designed for the move (:func:`~pinflex.motion.shaping.shape_move`, over the move
-and a reachable workspace grid) adds the delay ``d``; the comparison's move time is
-``T = T_drive + d``.
+and a reachable workspace grid) adds the delay ``d``. The shaped move's base is the
+least S-curve time ``T_base`` within :data:`MOVE_FRACTION` of the limits, or ``d`` if
+that is longer (a base shorter than its shaper makes the shaped move a train of
+near-steps, each exciting the modes the shaper does not cover: on the rotary Delta, a
+57 ms shaper on a 6 ms base rings more than the plain S-curve); the comparison's move
+time is ``T = T_base + d``.
 
 **What is compared**, every figure measured on the nonlinear coupled simulation
 (compiled RK4, :func:`~pinflex.motion.shaping.verify_move`):
 
 * residual vibration at equal move time: the plain S-curve of time ``T`` against the
-  shaped move, the S-curve of ``T - d`` (= ``T_drive``) convolved with the shaper,
+  shaped move, the S-curve of ``T - d`` (= ``T_base``) convolved with the shaper,
   which also arrives at ``T``;
 * move time at equal residual vibration: the shortest straight S-curve, no faster
   than ``T_drive``, whose residual is at most the shaped move's
@@ -233,8 +237,8 @@ class MoveComparison:
         move: the move.
         drive_time_s: ``T_drive``, the fastest S-curve within :data:`DRIVE_FRACTION` of
             the drive's limits (where the equal-residual searches start) [s].
-        base_time_s: the fastest S-curve within :data:`MOVE_FRACTION` of them, the
-            shaped move's base [s].
+        base_time_s: the shaped move's base: the fastest S-curve within
+            :data:`MOVE_FRACTION` of them, or the shaper's delay if that is longer [s].
         shaper: kind of the shaper designed for the move.
         shaper_frequencies_hz: its design frequencies [Hz].
         delay_s: the delay it adds [s].
@@ -499,9 +503,12 @@ def compare_move(cs: CoupledSystem, move: MoveSpec, limits: MotionLimits,
         rtol: relative width of the searches' final bisection bracket [-].
     """
     t_drive, t_base = drive_limited_time(cs, move, limits, (DRIVE_FRACTION, MOVE_FRACTION))
+    # the modes along the move and their directions do not depend on its time (an
+    # S-curve's poses at equal fractions of its time are the same)
     fastest = PointToPoint(move.start, move.target, t_base, "scurve")
     design = shape_move(cs, fastest, workspace_poses=workspace).design
     delay = design.added_delay
+    t_base = max(t_base, delay)
     total = t_base + delay
     plain = PointToPoint(move.start, move.target, total, "scurve")
     shaped = ShapedTrajectory(PointToPoint(move.start, move.target, total - delay, "scurve"),
