@@ -17,8 +17,8 @@ robot file's ``[drive]`` limits on the nonlinear simulation (a saturated drive
 rings far beyond the linear model, shaped or not: a 113 mm move at the printer's
 edge in 0.2 s clips its 24 V and rings 20x more than the model says). The shaper
 designed for the move (:func:`~pinflex.motion.shaping.shape_move`, over the move
-and a reachable workspace grid) adds the delay ``d``. The shaped move's base is the
-least S-curve time ``T_base`` within :data:`MOVE_FRACTION` of the limits, or ``d`` if
+and the reachable working grid of ``pinflex shape``) adds the delay ``d``. The shaped
+move's base is the least S-curve time ``T_base`` within :data:`MOVE_FRACTION` of the limits, or ``d`` if
 that is longer (a base shorter than its shaper makes the shaped move a train of
 near-steps, each exciting the modes the shaper does not cover: on the rotary Delta, a
 57 ms shaper on a 6 ms base rings more than the plain S-curve); the comparison's move
@@ -50,7 +50,7 @@ import numpy as np
 from pinflex.coupled.simulate import CHUNK_INTERVALS, reference_function, simulate
 from pinflex.coupled.system import CoupledSystem
 from pinflex.exceptions import ConfigError
-from pinflex.flexible.robot import Robot, robot_of
+from pinflex.flexible.robot import robot_of
 from pinflex.motion.plan_defaults import DEFAULT_INTERVALS
 from pinflex.motion.planning import (
     PLAN_MARGIN,
@@ -59,7 +59,7 @@ from pinflex.motion.planning import (
     plan_move,
     shortest_scurve,
 )
-from pinflex.motion.reach import REACH_ERRORS, first_unreachable, largest_scale
+from pinflex.motion.reach import first_unreachable, largest_scale
 from pinflex.motion.shaping import (
     MoveCheck,
     ShapedTrajectory,
@@ -70,7 +70,7 @@ from pinflex.motion.shaping import (
 )
 from pinflex.motion.trajectories import PointToPoint
 from pinflex.robot_file import RobotFile
-from pinflex.sweep.workspace_map import kind_box, make_grid
+from pinflex.sweep.workspace_map import kind_box, reachable_grid
 
 MOVE_NAMES = ("short, centre", "long, centre", "short, edge", "long, edge")
 """The moves of the comparison, in order (``moves = n`` takes the first ``n``)."""
@@ -340,19 +340,6 @@ def not_applicable(params: RobotFile) -> str | None:
     return None
 
 
-def reachable_poses(robot: Robot, poses: np.ndarray) -> np.ndarray:
-    """The poses (n, 3) [m] the robot can take, each checked on its own."""
-    zero = np.zeros((1, 3))
-    keep = []
-    for p in np.asarray(poses, dtype=float).reshape(-1, 3):
-        try:
-            robot.actuator_motion(p[None], zero, zero)
-        except REACH_ERRORS:
-            continue
-        keep.append(p)
-    return np.array(keep).reshape(-1, 3)
-
-
 def _half_width(box: np.ndarray, home: np.ndarray) -> float:
     h = min(box[0, 1] - home[0], home[0] - box[0, 0], box[1, 1] - home[1], home[1] - box[1, 0])
     if not h > 0.0:
@@ -406,8 +393,12 @@ def comparison_moves(params: RobotFile, count: int = len(MOVE_NAMES)) -> tuple[l
 
 def workspace_poses(params: RobotFile, shape: tuple[int, int, int] = DEFAULT_GRID
                     ) -> np.ndarray:
-    """The reachable points (n, 3) [m] of a grid of ``shape`` over the kind's box."""
-    return reachable_poses(robot_of(params), make_grid(params, shape).points()[1])
+    """The reachable points (n, 3) [m] of the robot's working grid of ``shape``.
+
+    The grid of ``pinflex shape`` (:func:`~pinflex.sweep.workspace_map.reachable_grid`
+    over its default :func:`~pinflex.sweep.workspace_map.working_box`).
+    """
+    return reachable_grid(params, shape)
 
 
 class _DriveSearch:
@@ -616,5 +607,5 @@ def text_table(entry: dict, names: Sequence[str] | None = None) -> str:
 __all__ = ["DRIVE_FRACTION", "FULL", "MOVE_FRACTION", "MOVE_NAMES", "PLAN_BOUND_M", "REDUCED",
            "ComparisonSize", "Measured", "MotionComparison",
            "MoveComparison", "MoveSpec", "Planned", "compare_move", "compare_moves",
-           "comparison_moves", "drive_limited_time", "not_applicable", "reachable_poses",
+           "comparison_moves", "drive_limited_time", "not_applicable",
            "table", "text_table", "workspace_poses"]
