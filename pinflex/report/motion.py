@@ -17,12 +17,13 @@ robot file's ``[drive]`` limits on the nonlinear simulation (a saturated drive
 rings far beyond the linear model, shaped or not: a 113 mm move at the printer's
 edge in 0.2 s clips its 24 V and rings 20x more than the model says). The shaper
 designed for the move (:func:`~pinflex.motion.shaping.shape_move`, over the move
-and the reachable working grid of ``pinflex shape``) adds the delay ``d``. The shaped
-move's base is the least S-curve time ``T_base`` within :data:`MOVE_FRACTION` of the limits, or ``d`` if
-that is longer (a base shorter than its shaper makes the shaped move a train of
-near-steps, each exciting the modes the shaper does not cover: on the rotary Delta, a
-57 ms shaper on a 6 ms base rings more than the plain S-curve); the comparison's move
-time is ``T = T_base + d``.
+and the reachable working grid of ``pinflex shape``) adds the delay ``d``. The
+shaped move's base is the least S-curve time ``T_base`` within
+:data:`MOVE_FRACTION` of the limits, or ``d`` if that is longer (a base shorter
+than its shaper makes the shaped move a train of near-steps, each exciting the
+modes the shaper does not cover: on the rotary Delta, a 57 ms shaper on a 6 ms
+base rings more than the plain S-curve); the comparison's move time is
+``T = T_base + d``.
 
 **What is compared**, every figure measured on the nonlinear coupled simulation
 (compiled RK4, :func:`~pinflex.motion.shaping.verify_move`):
