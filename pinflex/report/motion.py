@@ -114,7 +114,8 @@ MAX_DOUBLINGS = 12
 """Halvings or doublings allowed to bracket the drive-limited time."""
 
 SEARCH_FACTOR = 10.0
-"""The S-curve searches at equal residual go up to this multiple of the move time [-]."""
+"""The S-curve searches at equal residual go up to this multiple of the move time ``T``
+(at the plan's residual: of the longer of ``T`` and the plan's time) [-]."""
 
 PLAN_BOUND_M = 2e-6
 """Residual vibration bound of the planned moves [m]."""
@@ -507,9 +508,7 @@ def compare_move(cs: CoupledSystem, move: MoveSpec, limits: MotionLimits,
                               design.shaper)
     plain_m = Measured.of(plain.duration, verify_move(cs, plain)[0])
     shaped_m = Measured.of(shaped.duration, verify_move(cs, shaped)[0])
-    t_max = SEARCH_FACTOR * total
-
-    def search(residual: float) -> Measured:
+    def search(residual: float, t_max: float) -> Measured:
         return Measured.of_search(shortest_scurve(cs, move.start, move.target, residual,
                                                   t_min=t_drive, t_max=t_max, scan=scan,
                                                   rtol=rtol))
@@ -518,11 +517,13 @@ def compare_move(cs: CoupledSystem, move: MoveSpec, limits: MotionLimits,
     if plan:
         p = plan_move(cs, move.start.tolist(), move.target.tolist(), limits,
                       intervals=intervals)
+        t_plan = SEARCH_FACTOR * max(total, p.duration)
         planned = Planned(Measured.of(p.duration, p.check), p.met,
-                          search(p.check.residual_vibration), t_max)
+                          search(p.check.residual_vibration, t_plan), t_plan)
+    t_max = SEARCH_FACTOR * total
     return MoveComparison(move, t_drive, t_base, design.kind,
                           tuple(design.shaper.frequencies_hz), delay, plain_m, shaped_m,
-                          search(shaped_m.residual_m), t_max, planned)
+                          search(shaped_m.residual_m, t_max), t_max, planned)
 
 
 def compare_moves(params: RobotFile, loop: str = "position", size: ComparisonSize = FULL,
