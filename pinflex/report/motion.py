@@ -121,7 +121,7 @@ PLAN_BOUND_M = 2e-6
 """Residual vibration bound of the planned moves [m]."""
 
 DEFAULT_GRID = (3, 3, 2)
-"""Workspace grid (points along x, y, z of the kind's box) the shapers must cover."""
+"""Working grid (points along x, y, z, :func:`workspace_poses`) the shapers must cover."""
 
 DEFAULT_SCAN = 10
 """S-curve times scanned before the bisection of an equal-residual search."""
@@ -136,8 +136,8 @@ class ComparisonSize:
         plans: whether each move is also planned (tens of seconds each).
         scan: S-curve times scanned by the equal-residual searches.
         rtol: relative width of their final bisection bracket [-].
-        grid: the workspace grid (points along x, y, z of the kind's box) the shapers
-            cover.
+        grid: the working grid (points along x, y, z, :func:`workspace_poses`) the
+            shapers cover.
         intervals: jerk intervals of the planned moves.
     """
 
