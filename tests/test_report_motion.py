@@ -179,6 +179,9 @@ def test_figure_is_a_png_with_content(edge, printer, tmp_path):
     ax_t, ax_r = fig.axes
     assert len(ax_t.patches) == 4 + 2 and len(ax_r.patches) == 2 * 2
     assert ax_r.get_yscale() == "log"
+    lo, hi = ax_r.get_ylim()
+    residuals = [1e6 * m.residual_m for m in (edge.scurve, edge.shaped)]
+    assert hi / lo >= 100.0 and all(lo <= r <= hi for r in residuals)
     path = save_figure(fig, tmp_path / "motion.png", dpi=figures.DPI)
     data = path.read_bytes()
     assert data[:8] == PNG_SIGNATURE and len(data) > 5000

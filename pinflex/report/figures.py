@@ -258,6 +258,11 @@ def move_comparison(entry: dict) -> Figure:
     ax_t.set_ylabel("move time [ms]")
     ax_t.set_title("Move time at equal residual vibration (nonlinear simulation)")
     ax_r.set_yscale("log")
+    values = [1e6 * m[k]["residual_m"] for m in moves for k in ("scurve", "shaped")]
+    values = [v for v in values if np.isfinite(v) and v > 0.0]
+    if values:  # whole decades, at least two: a bar's height reads against its decade
+        lo, hi = np.floor(np.log10(min(values))), np.ceil(np.log10(max(values)))
+        ax_r.set_ylim(10.0 ** min(lo, hi - 2.0), 10.0 ** hi)
     ax_r.set_ylabel("residual vibration [um]")
     ax_r.set_title("Residual vibration at equal move time T")
     ax_r.set_xticks(x, [m["name"] for m in moves])
