@@ -77,7 +77,7 @@ from pinflex.motion.planning import (
     PlannedMove,
     least_passing_time,
 )
-from pinflex.motion.shaping import DEFAULT_WINDOW_S, MoveCheck, _peaks, verify_move
+from pinflex.motion.shaping import DEFAULT_WINDOW_S, MoveCheck, drive_peaks, verify_move
 from pinflex.motion.trajectories import (
     PICK_AND_PLACE_HEIGHT,
     PickAndPlace,
@@ -423,7 +423,7 @@ def _tightened(cs: CoupledSystem, limits: MotionLimits, segment_limits: list[Mot
     ends = np.append(trajectory.begins[1:], np.inf)
     for k in range(len(CORNERS)):
         inside = (res.t >= trajectory.begins[k]) & (res.t < ends[k])
-        current, voltage, speed, rod = _peaks(cs, res.y[inside])
+        current, voltage, speed, rod = drive_peaks(cs, res.y[inside])
         peaks = {"voltage_v": voltage, "current_a": current, "motor_speed_rad_s": speed,
                  "rod_bending_m": rod}
         for key, peak in peaks.items():
