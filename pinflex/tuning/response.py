@@ -19,6 +19,7 @@ refined around every lightly damped pole (its width ``|Re lambda|``).
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -81,24 +82,48 @@ class Siso:
         # on a loaded machine
         self._residues = np.einsum("n,nk->k", self.c, v) * np.einsum("kn,n->k", vinv, self.b)
         self.n = self.a.shape[0]
+        # the figures of one loop share its grid, the response on it, its gain crossovers
+        # and the exact solves at a crossing: each is computed once (the same numbers)
+        self._grids: dict[float, np.ndarray] = {}
+        self._scanned: tuple[np.ndarray, np.ndarray] | None = None
+        self._crossovers: list[float] | None = None
+        self._solved: dict[float, tuple[np.ndarray, np.ndarray, complex]] = {}
 
     def scan(self, f_hz: np.ndarray) -> np.ndarray:
-        """H(j 2 pi f) on a grid (modal formula, for bracketing)."""
+        """H(j 2 pi f) on a grid (modal formula, for bracketing; read-only on :meth:`grid`)."""
+        if self._scanned is not None and f_hz is self._scanned[0]:
+            return self._scanned[1]
         s = 2j * np.pi * np.asarray(f_hz, float)
-        return (self._residues[None, :] / (s[:, None] - self.lam[None, :])).sum(axis=1) + self.d
+        h = (self._residues[None, :] / (s[:, None] - self.lam[None, :])).sum(axis=1) + self.d
+        if any(f_hz is g for g in self._grids.values()):
+            h.flags.writeable = False
+            self._scanned = (f_hz, h)
+        return h
 
     def at(self, f_hz: float) -> complex:
         """H(j 2 pi f) by the modal formula (for root finding; :meth:`derivatives` solves)."""
         s = 2j * np.pi * f_hz
         return complex((self._residues / (s - self.lam)).sum() + self.d)
 
+    def exact(self, f_hz: float) -> complex:
+        """H(j 2 pi f) by a linear solve: the value :meth:`derivatives` returns, to the bit."""
+        return self._solve(f_hz)[2]
+
+    def _solve(self, f_hz: float) -> tuple[np.ndarray, np.ndarray, complex]:
+        """``(sI - A, (sI - A)^-1 b, H)`` at f [Hz], kept for the loop's later figures."""
+        found = self._solved.get(f_hz)
+        if found is None:
+            s = 2j * np.pi * f_hz
+            m = s * np.eye(self.n) - self.a
+            x = np.linalg.solve(m, self.b)
+            found = (m, x, complex(self.c @ x + self.d))
+            self._solved[f_hz] = found
+        return found
+
     def derivatives(self, f_hz: float) -> tuple[complex, complex, np.ndarray]:
         """H, dH/d omega [1/(rad/s)] and dH/dg (3,) at f [Hz]."""
-        s = 2j * np.pi * f_hz
-        m = s * np.eye(self.n) - self.a
-        x = np.linalg.solve(m, self.b)
+        m, x, h = self._solve(f_hz)
         y = np.linalg.solve(m.T, self.c)  # y^T = c (sI - A)^-1
-        h = complex(self.c @ x + self.d)
         dh_dw = complex(-1j * (y @ x))
         dh_dg = self.dc @ x + np.einsum("n,lnk,k->l", y, self.da, x) + self.db @ y + self.dd
         return h, dh_dw, dh_dg
@@ -111,7 +136,13 @@ class Siso:
         return h, self.dc @ x + np.einsum("n,lnk,k->l", y, self.da, x) + self.db @ y + self.dd
 
     def grid(self, f_min_hz: float = F_MIN_HZ) -> np.ndarray:
-        """Log grid up to 10x the fastest pole, refined around each oscillatory pole [Hz]."""
+        """Log grid up to 10x the fastest pole, refined around each oscillatory pole [Hz].
+
+        Computed once per ``f_min_hz`` (the same array each call: do not modify it).
+        """
+        known = self._grids.get(f_min_hz)
+        if known is not None:
+            return known
         top = max(float(np.max(np.abs(self.lam))) / (2 * np.pi) * 10.0, 10.0 * f_min_hz)
         n = int(math.ceil(math.log10(top / f_min_hz) * POINTS_PER_DECADE)) + 1
         pts = [np.geomspace(f_min_hz, top, n)]
@@ -120,7 +151,16 @@ class Siso:
             w = osc.imag[:, None] + np.abs(osc.real)[:, None] * np.array(POLE_OFFSETS)[None, :]
             pts.append(w.ravel() / (2 * np.pi))
         f = np.concatenate(pts)
-        return np.unique(f[(f >= f_min_hz) & (f <= top)])
+        grid = np.unique(f[(f >= f_min_hz) & (f <= top)])
+        grid.flags.writeable = False
+        self._grids[f_min_hz] = grid
+        return grid
+
+    def gain_crossovers(self) -> list[float]:
+        """Frequencies [Hz] where ``|H| = 1`` on :meth:`grid` (computed once)."""
+        if self._crossovers is None:
+            self._crossovers = gain_crossovers(self, self.grid())
+        return list(self._crossovers)
 
 
 def eigen(ss: ParametricLinearModel) -> Eigen:
@@ -186,24 +226,34 @@ def loop_margins(loop: Siso) -> tuple[Value, Value]:
     Closed-loop stability is not implied by these numbers (a crossover at a resonance
     may be phase-stabilised); check it on the eigenvalues (:func:`damping_ratios`).
     """
-    grid = loop.grid()
     pm = Value(math.inf, np.zeros(3))
-    for f in gain_crossovers(loop, grid):
-        hv, dw, dg = loop.derivatives(f)
+    # the worst crossing is chosen on the exact value; its gradient alone is needed
+    worst = _smallest(loop.gain_crossovers(), lambda f: abs(phase_margin_deg(loop.exact(f))))
+    if worst is not None:
+        hv, dw, dg = loop.derivatives(worst)
         wrapped = phase_margin_deg(hv)
-        if abs(wrapped) < pm.value:
-            dwc = -(np.conj(hv) * dg).real / (np.conj(hv) * dw).real
-            dphi = (dg / hv).imag + (dw / hv).imag * dwc
-            pm = Value(abs(wrapped), math.copysign(1.0, wrapped) * np.degrees(dphi), f)
+        dwc = -(np.conj(hv) * dg).real / (np.conj(hv) * dw).real
+        dphi = (dg / hv).imag + (dw / hv).imag * dwc
+        pm = Value(abs(wrapped), math.copysign(1.0, wrapped) * np.degrees(dphi), worst)
     gm = Value(math.inf, np.zeros(3))
-    for f in phase_crossovers(loop, grid):
-        hv, dw, dg = loop.derivatives(f)
-        value = -20.0 * math.log10(abs(hv))
-        if value < gm.value:
-            dwp = -dg.imag / dw.imag
-            dlog = (dg / hv).real + (dw / hv).real * dwp
-            gm = Value(value, -20.0 / math.log(10.0) * dlog, f)
+    worst = _smallest(phase_crossovers(loop, loop.grid()),
+                      lambda f: -20.0 * math.log10(abs(loop.exact(f))))
+    if worst is not None:
+        hv, dw, dg = loop.derivatives(worst)
+        dwp = -dg.imag / dw.imag
+        dlog = (dg / hv).real + (dw / hv).real * dwp
+        gm = Value(-20.0 * math.log10(abs(hv)), -20.0 / math.log(10.0) * dlog, worst)
     return pm, gm
+
+
+def _smallest(candidates: list[float], value: Callable[[float], float]) -> float | None:
+    """The first candidate of the smallest ``value`` (None when none is below inf)."""
+    best, least = None, math.inf
+    for f in candidates:
+        v = value(f)
+        if v < least:
+            best, least = f, v
+    return best
 
 
 def crossover(loop: Siso) -> Value:
@@ -211,7 +261,7 @@ def crossover(loop: Siso) -> Value:
 
     ``inf`` with a zero gradient if |L| never crosses 1.
     """
-    found = gain_crossovers(loop, loop.grid())
+    found = loop.gain_crossovers()
     if not found:
         return Value(math.inf, np.zeros(3))
     f = min(found)
