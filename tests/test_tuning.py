@@ -239,15 +239,23 @@ def test_cli_text_reports_the_comparison(tmp_path, capsys):
 
 
 def test_cli_infeasible_limits_clear_error(tmp_path, capsys):
-    """Limits no gains meet exit 2 naming the option that cannot be met; no file is written."""
+    """Limits no gains meet exit 2 naming the option that cannot be met; no file is written.
+
+    The velocity loops do not see k_pp: at the paper's k_pv, T_iv their phase margin is
+    8.9 deg whatever k_pp, so no gains of the box meet 30 deg. The box pins k_pp too (at
+    the paper's 10 000): every gain fixed by its bounds is a run of no SLSQP iterations,
+    the assessment of one set (a free k_pp only adds ~40 s of SLSQP stalled at
+    infeasible points, which cannot change the verdict).
+    """
     out = tmp_path / "never.toml"
-    # the velocity loops do not see k_pp: at the paper's k_pv, T_iv their margin is 8.9 deg
-    status = main(["tune", "--out", str(out), "--worst", "0", "--kpv-range", "2", "2",
-                   "--tiv-range", "0.02", "0.02", "--min-velocity-phase-margin", "30",
-                   *LIFTED_CLI])
+    status = main(["tune", "--out", str(out), "--worst", "0", "--kpp-range", "10000", "10000",
+                   "--kpv-range", "2", "2", "--tiv-range", "0.02", "0.02",
+                   "--min-velocity-phase-margin", "30", *LIFTED_CLI])
     err = capsys.readouterr().err
     assert status == 2
     assert "the limits cannot all be met" in err and "--min-velocity-phase-margin" in err
+    assert "(kpp 10000, kpv 2, tiv 0.02) velocity_phase_margin_deg = 8.91" in err
+    assert "start 1 of 1 (design pose): 0 iterations, infeasible" in err
     assert not out.exists()
 
 

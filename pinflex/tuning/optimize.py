@@ -504,6 +504,8 @@ def _slsqp(problem: TuningProblem, x0: np.ndarray, maxiter: int) -> scipy.optimi
         constraints=[{"type": "ineq", "fun": problem.constraints,
                       "jac": problem.constraints_jacobian}],
         options={"maxiter": maxiter, "ftol": 1e-10})
+    # every gain pinned by its bounds: scipy evaluates the point and reports no iterations
+    res.setdefault("nit", 0)
     res.worst = float(np.min(problem.constraints(res.x)))
     return res
 
