@@ -59,7 +59,20 @@ round-off over 2h)."""
 LIMIT_TOL = 1e-6
 """Relative tolerance of the independent re-check of a limit."""
 
-FIXED = ("--kpv-range", "0.38", "0.38", "--tiv-range", "0.0102", "0.0102")
+KPP_RANGE = ("--kpp-range", "1000", "8000")
+"""A k_pp box [(rad/s)/rad] about the rotary Delta's own 4000 (lean tests of the wiring).
+
+It holds the optimum inside (k_pp 3680 with rigid arms, 2251 with flexible ones, both
+set by the cascade order, never by the box) and clips the two extra starts (40 000 and
+12 000, :data:`~pinflex.tuning.optimize.START_FACTORS`) to one start at 8000 that
+reaches the same optimum in 5 iterations. Above k_pp ~ 11 700 a resonance dip of the
+objective's response reaches the -3 dB level, so the bandwidth jumps (71 to 161 Hz) and
+SLSQP creeps along the jump for ~40 iterations, and at 40 000 it stalls infeasible: a
+minute of the run, which tests the optimiser's behaviour far from the optimum, not the
+command's wiring.
+"""
+
+FIXED = ("--kpv-range", "0.38", "0.38", "--tiv-range", "0.0102", "0.0102", *KPP_RANGE)
 """The command-line tuning of k_pp alone (one dimension: lean tests of the wiring)."""
 
 
@@ -210,6 +223,9 @@ def test_cli_tunes_the_rotary_delta_and_writes_its_control_table(tuned_cli):
     assert result["tuned"]["feasible"] and result["paper_best"] is None
     assert result["paper_sets"] == [] and result["position_unit"] == "rad"
     assert result["design_pose"] == pytest.approx(HOME.tolist(), abs=1e-15)
+    # the optimum lies inside KPP_RANGE: the cascade order sets it, not the box
+    assert result["bounds"]["kpp"] == [1000.0, 8000.0] and result["active_bounds"] == []
+    assert result["limiting"] == "cascade_ratio"
     written = load_robot_file(out)
     assert isinstance(written, RotaryDeltaParameters)
     assert written.control.kpp == pytest.approx(result["tuned"]["gains"]["kpp"], rel=1e-12)
@@ -296,10 +312,11 @@ def test_cli_tunes_the_rotary_delta_with_flexible_arms(tmp_path):
     with contextlib.redirect_stdout(text), contextlib.redirect_stderr(io.StringIO()):
         status = main(["tune", "--config", str(config), "--out", str(out), "--worst", "0",
                        "--kpv-range", "0.35", "0.35", "--tiv-range", "0.0102", "0.0102",
-                       "--json"])
+                       *KPP_RANGE, "--json"])
     assert status == 0
     result = json.loads(text.getvalue())
     assert result["tuned"]["feasible"]
+    assert result["active_bounds"] == [] and result["limiting"] == "cascade_ratio"
     written = load_robot_file(out)
     assert written.arm.flexible
     assert written.control.kpp == pytest.approx(result["tuned"]["gains"]["kpp"], rel=1e-12)
