@@ -1,7 +1,7 @@
 """Signals: a map killed at random points (SIGKILL, SIGTERM) resumes to the same bits, no orphan.
 
 Each run is a real ``pinflex map`` process (forked from a driver that imported
-pinflex once) with its own fork server and two pool workers (rigid rods and
+pinflex and the map command once) with its own fork server and two pool workers (rigid rods and
 one-point chunks: a part file every few milliseconds). Only the main process is
 signalled, the hard case: its fork server, resource tracker and workers must end
 by themselves.
@@ -60,6 +60,9 @@ def alive(pid: int) -> bool:
 DRIVER = """
 import os, sys
 from pinflex.cli.main import main
+# what every run of the map command imports (each run would import it again, ~3 s on two
+# loaded cores, twelve times): the runs still start their own fork server and workers
+import pinflex.cli.map, pinflex.sweep.workspace_map, pyarrow.compute
 for line in sys.stdin:
     err, *argv = line.split()
     pid = os.fork()
@@ -72,7 +75,8 @@ for line in sys.stdin:
     print("rc", os.waitstatus_to_exitcode(os.waitpid(pid, 0)[1]), flush=True)
 """
 """Runs ``pinflex`` commands on request, each in a child forked from one interpreter that
-imported pinflex once (each run still starts its own fork server and workers)."""
+imported pinflex and the map command once (each run still starts its own fork server and
+workers)."""
 
 
 class Driver:
