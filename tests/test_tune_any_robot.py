@@ -59,17 +59,17 @@ round-off over 2h)."""
 LIMIT_TOL = 1e-6
 """Relative tolerance of the independent re-check of a limit."""
 
-KPP_RANGE = ("--kpp-range", "1000", "8000")
+KPP_RANGE = ("--kpp-range", "1000", "6000")
 """A k_pp box [(rad/s)/rad] about the rotary Delta's own 4000 (lean tests of the wiring).
 
 It holds the optimum inside (k_pp 3680 with rigid arms, 2251 with flexible ones, both
 set by the cascade order, never by the box) and clips the two extra starts (40 000 and
-12 000, :data:`~pinflex.tuning.optimize.START_FACTORS`) to one start at 8000 that
-reaches the same optimum in 5 iterations. Above k_pp ~ 11 700 a resonance dip of the
-objective's response reaches the -3 dB level, so the bandwidth jumps (71 to 161 Hz) and
-SLSQP creeps along the jump for ~40 iterations, and at 40 000 it stalls infeasible: a
-minute of the run, which tests the optimiser's behaviour far from the optimum, not the
-command's wiring.
+12 000, :data:`~pinflex.tuning.optimize.START_FACTORS`) to one start at 6000 that
+reaches the same optimum in 4 iterations (to 1e-12: the box changes SLSQP's steps).
+Above k_pp ~ 11 700 a resonance dip of the objective's response reaches the -3 dB
+level, so the bandwidth jumps (71 to 161 Hz) and SLSQP creeps along the jump for ~40
+iterations, and at 40 000 it stalls infeasible: a minute of the run, which tests the
+optimiser far from the optimum, not the command's wiring.
 """
 
 FIXED = ("--kpv-range", "0.38", "0.38", "--tiv-range", "0.0102", "0.0102", *KPP_RANGE)
@@ -224,7 +224,7 @@ def test_cli_tunes_the_rotary_delta_and_writes_its_control_table(tuned_cli):
     assert result["paper_sets"] == [] and result["position_unit"] == "rad"
     assert result["design_pose"] == pytest.approx(HOME.tolist(), abs=1e-15)
     # the optimum lies inside KPP_RANGE: the cascade order sets it, not the box
-    assert result["bounds"]["kpp"] == [1000.0, 8000.0] and result["active_bounds"] == []
+    assert result["bounds"]["kpp"] == [1000.0, 6000.0] and result["active_bounds"] == []
     assert result["limiting"] == "cascade_ratio"
     written = load_robot_file(out)
     assert isinstance(written, RotaryDeltaParameters)
