@@ -180,13 +180,44 @@ def trajectory_frames(
     return Frames(times, qs, etas)
 
 
+def _js_quaternions(transforms: np.ndarray) -> np.ndarray:
+    """The ``js_quaternion`` of meshcat (x, y, z, w) of (n, 4, 4) transforms, all at once.
+
+    The algorithm of ``meshcat.transformations.quaternion_from_matrix`` (the eigenvector
+    of the largest eigenvalue of its symmetric 4x4 ``K``, negated to ``w >= 0``) on a
+    stack of ``K`` in one ``eigh`` call: the same numbers to the bit, without a Python
+    call per transform (most of the time of a long animation).
+    """
+    m = np.asarray(transforms, dtype=np.float64)
+    m00, m01, m02 = m[:, 0, 0], m[:, 0, 1], m[:, 0, 2]
+    m10, m11, m12 = m[:, 1, 0], m[:, 1, 1], m[:, 1, 2]
+    m20, m21, m22 = m[:, 2, 0], m[:, 2, 1], m[:, 2, 2]
+    k = np.zeros((m.shape[0], 4, 4))
+    k[:, 0, 0] = m00 - m11 - m22
+    k[:, 1, 0], k[:, 1, 1] = m01 + m10, m11 - m00 - m22
+    k[:, 2, 0], k[:, 2, 1], k[:, 2, 2] = m02 + m20, m12 + m21, m22 - m00 - m11
+    k[:, 3, 0], k[:, 3, 1], k[:, 3, 2] = m21 - m12, m02 - m20, m10 - m01
+    k[:, 3, 3] = m00 + m11 + m22
+    k /= 3.0
+    w, v = np.linalg.eigh(k)
+    q = v[np.arange(m.shape[0]), :, np.argmax(w, axis=1)][:, [3, 0, 1, 2]]  # (w, x, y, z)
+    q[q[:, 0] < 0.0] *= -1.0
+    return q[:, [1, 2, 3, 0]]
+
+
 def build_animation(
     scene: RobotScene, root: meshcat.Visualizer, frames: Frames, fps: float = 30.0
 ) -> meshcat.animation.Animation:
     """A meshcat animation moving every drawn node of ``scene`` (under ``root``) through frames."""
     anim = meshcat.animation.Animation(default_framerate=fps)
-    for time_s, q, eta in zip(frames.times_s, frames.q, frames.eta, strict=True):
+    poses = [scene.transforms(q, eta)
+             for q, eta in zip(frames.q, frames.eta, strict=True)]
+    tfs = [tf for pose in poses for tf in pose.values()]
+    quats = iter(_js_quaternions(np.array(tfs)) if tfs else ())
+    for time_s, pose in zip(frames.times_s, poses, strict=True):
         with anim.at_frame(root, float(time_s * fps)) as frame:
-            for path, tf in scene.transforms(q, eta).items():
-                frame[path].set_transform(tf)
+            for path, tf in pose.items():  # meshcat's set_transform, the quaternions stacked
+                node = frame[path]
+                node.set_property("position", "vector3", list(tf[:3, 3]))
+                node.set_property("quaternion", "quaternion", list(next(quats)))
     return anim
