@@ -282,9 +282,11 @@ def process_pool(
 ) -> cf.ProcessPoolExecutor:
     """A local process pool of ``workers`` processes (default: one per core).
 
-    Workers start from a fork server that has imported pinflex once, so each
-    starts fast without forking a process that runs threads (spawned where
-    there is no fork server). The fork server and the workers end with this
+    Workers start from a fork server that has imported pinflex and the robot
+    kinds once (:data:`~pinflex.flexible.robot.KINDS_MODULE`: the URDF writer
+    and its mesh libraries, ~2 s that every worker would otherwise import for
+    its first robot), so each starts fast without forking a process that runs
+    threads (spawned where there is no fork server). The fork server and the workers end with this
     process, also when it is killed (:mod:`pinflex.sweep.lifeline`); workers
     ignore SIGINT, which this process handles. As with any such
     pool, a script that runs a sweep must guard its top level with
@@ -297,12 +299,15 @@ def process_pool(
     """
     if workers is not None:
         whole_number("workers", workers, minimum=1)
+    from pinflex.flexible.robot import KINDS_MODULE
+
     ctx: multiprocessing.context.BaseContext
     if "forkserver" in multiprocessing.get_all_start_methods():
         server = multiprocessing.get_context("forkserver")
         # the fork server dies with this process (pinflex.sweep.lifeline)
         os.environ[lifeline.PARENT_ENV] = str(os.getpid())
-        server.set_forkserver_preload(["pinflex.sweep._forkserver", "pinflex", *preload])
+        server.set_forkserver_preload(["pinflex.sweep._forkserver", "pinflex", KINDS_MODULE,
+                                       *preload])
         ctx = server
     else:  # pragma: no cover - Windows
         ctx = multiprocessing.get_context("spawn")
