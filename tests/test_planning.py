@@ -290,6 +290,39 @@ def test_rotary_delta_plan_runs_to_a_met_move_in_a_fresh_interpreter(tmp_path):
         assert 0.0 < result["measured"][key] <= result["limits"][key], key
 
 
+def test_interior_point_fallback_does_not_crash_the_process():
+    """Issue 15: a 0.67 ms try of a 5.2 mm move on the reference robot ends in a result.
+
+    Its LP fails dual simplex and went to HiGHS's interior point, whose crossover (the
+    HiGHS CasADi 3.8 bundles) corrupted the heap: "double free or corruption", the
+    process aborted. Without crossover the fallback returns; the move time is far too
+    short, so the answer must be "no move". In a child interpreter: a crash is a
+    negative return code here, not a dead test run.
+    """
+    script = (
+        "import pinflex.motion.planning as P\n"
+        "from pinflex.coupled.system import CoupledSystem\n"
+        "from pinflex.robot_file import load_robot_file\n"
+        "cs = CoupledSystem(load_robot_file(None), 'position')\n"
+        "x = 0.002602947703351176\n"
+        "limits = P.MotionLimits.from_robot(cs, 2e-6)\n"
+        "p = P.MovePlanner(cs, [-x, 0.0, 0.0], [x, 0.0, 0.0], limits)\n"
+        "planned = {'voltage_v': 180.0, 'current_a': 12.053665607028803,\n"
+        "           'motor_speed_rad_s': 565.47, 'rod_bending_m': float('inf')}\n"
+        "ok, _, worst = p._solve(0.0006653900204571586, planned, 2e-6)\n"
+        "print(ok, worst > 1.0, p.solves)\n"
+    )
+    root = Path(__file__).resolve().parents[1]
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join(
+        [str(root), os.environ.get("PYTHONPATH", "")])}
+    proc = subprocess.run([sys.executable, "-X", "faulthandler", "-c", script],
+                          capture_output=True, text=True, env=env, timeout=300, check=False)
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    ok, over, solves = proc.stdout.split()
+    assert (ok, over) == ("False", "True")
+    assert int(solves) == 3  # dual simplex, interior point, primal simplex: all tried
+
+
 def test_module_exports():
     """Everything in __all__ exists."""
     assert set(planning.__all__) <= set(dir(planning))

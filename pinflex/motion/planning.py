@@ -169,14 +169,20 @@ IPOPT_MAX_ITER = 3000
 SOLVER_OPTIONS: dict[str, tuple[dict, ...]] = {
     "highs": tuple({"highs": {"output_flag": False, "presolve": "off", "time_limit": 10.0,
                               **strategy}, "error_on_fail": False}
-                   for strategy in ({}, {"solver": "ipm"}, {"simplex_strategy": 4})),
+                   for strategy in ({}, {"solver": "ipm", "run_crossover": "off"},
+                                    {"simplex_strategy": 4})),
     "ipopt": ({"error_on_fail": False, "nlpsol": "ipopt", "nlpsol_options": {
         "ipopt.print_level": 0, "print_time": False, "ipopt.sb": "yes",
         "ipopt.max_iter": IPOPT_MAX_ITER, "ipopt.tol": 1e-9, "ipopt.constr_viol_tol": 1e-9,
         "ipopt.bound_relax_factor": 0.0}},),
 }
 """Options of each solver (quiet), tried in turn while a solve neither succeeds nor
-proves the problem infeasible (HiGHS: dual simplex, interior point, primal simplex)."""
+proves the problem infeasible (HiGHS: dual simplex, interior point, primal simplex).
+
+The interior point runs without crossover: the crossover of the HiGHS that CasADi 3.8
+bundles corrupts the heap on some of these LPs (a short move on the reference robot,
+``tests/test_planning.py``), killing the process; the planner checks every point it
+accepts against the rows and the exact residual, so it needs no basic solution."""
 
 _PLUGIN = {"highs": "highs", "ipopt": "nlpsol"}
 
