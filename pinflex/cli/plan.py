@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import math
 import sys
 
@@ -144,9 +145,7 @@ def run(args: argparse.Namespace) -> int:
     result: dict = {
         "duration_s": move.duration, "met": move.met,
         "start": planner.path.start, "target": planner.path.target,
-        "limits": {"voltage_v": limits.voltage_v, "current_a": limits.current_a,
-                   "motor_speed_rad_s": limits.motor_speed_rad_s,
-                   "residual_m": limits.residual_m, "rod_bending_m": limits.rod_bending_m},
+        "limits": dataclasses.asdict(limits),
         "measured": measured, "predicted": move.predicted,
         "planned_limits": move.planned_limits, "rounds": move.rounds, "solves": move.solves,
         "seconds": move.seconds, "path_deviation_m": move.path_deviation_m,
@@ -157,10 +156,7 @@ def run(args: argparse.Namespace) -> int:
             f"({'within every limit' if move.met else 'EXCEEDS a limit'} on the nonlinear "
             f"model; {move.rounds} round(s), {move.solves} solves, {move.seconds:.3g} s)",
             f"  residual vibration {measured['residual_m']:.3g} m (bound {limits.residual_m:g})",
-            f"  peak voltage {measured['voltage_v']:.4g} V (U_max {limits.voltage_v:g}), "
-            f"current {measured['current_a']:.4g} A (limit {limits.current_a:g}), "
-            f"motor speed {measured['motor_speed_rad_s']:.4g} rad/s "
-            f"(limit {limits.motor_speed_rad_s:g})",
+            _peaks_line(measured, limits),
             f"  path: actuator-synchronous, {1e3 * move.path_deviation_m:.3g} mm off the chord"]
     if args.compare:
         scurve = shortest_scurve(cs, planner.path.start, planner.path.target,
@@ -174,6 +170,14 @@ def run(args: argparse.Namespace) -> int:
             text.append(f"  no S-curve up to {scurve['searched_up_to_s']:g} s has that residual")
     emit(args, result, "\n".join(text))
     return 0 if move.met else 1
+
+
+def _peaks_line(measured: dict[str, float], limits) -> str:
+    """The text line of the measured drive peaks against their limits."""
+    return (f"  peak voltage {measured['voltage_v']:.4g} V (U_max {limits.voltage_v:g}), "
+            f"current {measured['current_a']:.4g} A (limit {limits.current_a:g}), "
+            f"motor speed {measured['motor_speed_rad_s']:.4g} rad/s "
+            f"(limit {limits.motor_speed_rad_s:g})")
 
 
 def _check_mode(args: argparse.Namespace) -> None:
@@ -252,9 +256,7 @@ def cycle_report(cycle, scurves: tuple[dict, dict] | None = None) -> tuple[dict,
     result: dict = {
         "cycle_time_s": cycle.cycle_time, "met": cycle.met, "corners": cycle.corners,
         "dwell_place_s": cycle.dwell_place_s, "dwell_pick_s": cycle.dwell_pick_s,
-        "limits": {"voltage_v": limits.voltage_v, "current_a": limits.current_a,
-                   "motor_speed_rad_s": limits.motor_speed_rad_s,
-                   "residual_m": limits.residual_m, "rod_bending_m": limits.rod_bending_m},
+        "limits": dataclasses.asdict(limits),
         "measured": measured, "segments": segments, "rounds": cycle.rounds,
         "seconds": cycle.seconds, "history": cycle.history,
     }
@@ -273,10 +275,7 @@ def cycle_report(cycle, scurves: tuple[dict, dict] | None = None) -> tuple[dict,
                             for s in cycle.segments if not s.move.met) + ")"]),
             f"  residual vibration at place {measured['residual_place_m']:.3g} m, at pick "
             f"{measured['residual_pick_m']:.3g} m (bound {limits.residual_m:g})",
-            f"  peak voltage {measured['voltage_v']:.4g} V (U_max {limits.voltage_v:g}), "
-            f"current {measured['current_a']:.4g} A (limit {limits.current_a:g}), "
-            f"motor speed {measured['motor_speed_rad_s']:.4g} rad/s "
-            f"(limit {limits.motor_speed_rad_s:g})"]
+            _peaks_line(measured, limits)]
     if scurves is not None:
         result["scurve"], result["scurve_within_drive"] = scurves
         for scurve, what in zip(scurves, ("within the bound at pick and place",
