@@ -195,8 +195,8 @@ def test_the_model_set_is_robust_not_one_exact_cancellation(planner, planned):
     terms = planner._residual_terms(planned.duration, planned.planned_limits["residual_m"])
     assert len(terms) == len(planning.PATH_POSES) * 3
     q = planned.trajectory.jerks * planned.duration**3
-    for amp, offset, weight in terms:  # weight carries the octagon's factor 1/cos(pi/8)
-        assert float(weight @ np.abs(amp @ q + offset)) / planning._OCTAGON <= 1.0 + 1e-6
+    for amp, weight in terms:  # weight carries the octagon's factor 1/cos(pi/8)
+        assert float(weight @ np.abs(amp @ q)) / planning._OCTAGON <= 1.0 + 1e-6
 
 
 def test_ipopt_and_highs_find_the_same_optimum(printer):

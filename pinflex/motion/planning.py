@@ -753,12 +753,12 @@ class MovePlanner:
         return rows, lo, hi
 
     def _residual_terms(self, duration: float, bound: float
-                        ) -> list[tuple[np.ndarray, np.ndarray, np.ndarray]]:
-        """Per model variant: mode amplitudes per scaled jerk (m, N), offsets (m,), weights (m,).
+                        ) -> list[tuple[np.ndarray, np.ndarray]]:
+        """Per model variant: mode amplitudes per scaled jerk (m, N) and weights (m,).
 
         A weight is the end-effector residual per unit amplitude, over the bound. The
-        offsets are zero: the amplitudes are in the offset-free form of
-        :func:`_final_amplitudes`, exact at an end at rest.
+        amplitudes are in the offset-free form of :func:`_final_amplitudes`, exact at
+        an end at rest, so a mode's amplitude is ``amp @ q``.
         """
         n, h = self.intervals, duration / self.intervals
         unit = duration**-3
@@ -769,9 +769,8 @@ class MovePlanner:
             for c in scales:
                 lam = model.lam[idx] * c
                 amp = _final_amplitudes(lam, model.forcing[idx], h, n) * unit
-                offset = np.zeros(lam.size, dtype=complex)
                 weight = model.weight * np.exp(lam.real * self.settle) * _OCTAGON / bound
-                out.append((amp, offset, weight))
+                out.append((amp, weight))
         return out
 
     def _solve(self, duration: float, planned: dict[str, float],
@@ -795,25 +794,24 @@ class MovePlanner:
         cost = np.zeros(n_x)
         lbg, ubg = [np.concatenate(lo)], [np.concatenate(hi)]
         col = n
-        for amp, offset, weight in terms:
+        for amp, weight in terms:
             # t_k: mode k's share of the residual relative to the bound (well scaled,
             # unlike the modal amplitudes, whose scale is the eigenvectors')
             m = amp.shape[0]
             eye = scipy.sparse.identity(m, format="csr")
             for d in _DIRECTIONS:
                 proj = weight[:, None] * (d * amp).real
-                off = weight * (d * offset).real
                 # the decayed effect of early jerks: below what the solver resolves, and
                 # the residual is recomputed from the whole amplitudes below
                 scale = np.maximum(np.max(np.abs(proj), axis=1, keepdims=True), 1.0)
                 proj = np.where(np.abs(proj) < DROP_TOL * scale, 0.0, proj)
                 for sign in (-1.0, 1.0):
-                    # proj q + off + sign t in [0, inf) (sign +1) or (-inf, 0] (sign -1)
+                    # proj q + sign t in [0, inf) (sign +1) or (-inf, 0] (sign -1)
                     blocks.append(scipy.sparse.hstack([
                         scipy.sparse.csr_matrix(proj), scipy.sparse.csr_matrix((m, col - n)),
                         sign * eye, scipy.sparse.csr_matrix((m, n_x - col - m))]))
-                    lbg.append(-off if sign > 0 else np.full(m, -np.inf))
-                    ubg.append(np.full(m, np.inf) if sign > 0 else -off)
+                    lbg.append(np.zeros(m) if sign > 0 else np.full(m, -np.inf))
+                    ubg.append(np.full(m, np.inf) if sign > 0 else np.zeros(m))
             # sum_k t_k <= 1: this model's residual within the bound
             row = np.zeros(n_x)
             row[col:col + m] = 1.0
@@ -869,7 +867,7 @@ class MovePlanner:
         return ok, q * duration**-3, worst
 
     @staticmethod
-    def _residual_share(terms: list[tuple[np.ndarray, np.ndarray, np.ndarray]],
+    def _residual_share(terms: list[tuple[np.ndarray, np.ndarray]],
                         q: np.ndarray) -> float:
         """The largest model residual bound of the scaled jerks q, relative to the bound.
 
@@ -877,8 +875,8 @@ class MovePlanner:
         on the four directions (the full amplitudes, no coefficient dropped).
         """
         worst = 0.0
-        for amp, offset, weight in terms:
-            a = amp @ q + offset
+        for amp, weight in terms:
+            a = amp @ q
             share = np.max(np.abs((a[:, None] * _DIRECTIONS[None, :]).real), axis=1)
             worst = max(worst, float(weight @ share))
         return worst
