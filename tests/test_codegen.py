@@ -9,6 +9,7 @@ import subprocess
 import casadi as ca
 import numpy as np
 import pytest
+from cli_helpers import rotary_and_urdf
 
 from pinflex.cli import main as cli_main
 from pinflex.exceptions import ConfigError
@@ -129,12 +130,8 @@ def test_codegen_on_a_urdf_robot_equals_its_kind(tmp_path, capsys):
     from pinflex.servo.codegen import ChainServo
     from pinflex.servo.drives import ServoDrive
 
-    kind = tmp_path / "rotary.toml"
-    kind.write_text('[robot]\nkind = "rotary_delta"\n[control]\nkpp = 3000.0\n')
-    assert cli_main.main(["urdf", "--config", str(kind), "--out",
-                          str(tmp_path / "rotary.urdf")]) == 0
-    generic = tmp_path / "generic.toml"
-    generic.write_text('[robot]\nurdf = "rotary.urdf"\n[control]\nkpv = 1.5\n')
+    kind, generic = rotary_and_urdf(tmp_path, "[control]\nkpp = 3000.0\n",
+                                    "[control]\nkpv = 1.5\n")
     capsys.readouterr()
     assert cli_main.main(["codegen", "--config", str(generic), "--out", str(tmp_path / "c"),
                           "--actuator", "drive_2", "--json"]) == 0

@@ -14,6 +14,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from cli_helpers import PRINTER
 
 from pinflex.cli.main import main
 from pinflex.cli.plan import cycle_report
@@ -38,7 +39,6 @@ from pinflex.motion.shaping import grid_duration, settle_delay, verify_move, win
 from pinflex.motion.trajectories import PickAndPlace
 from pinflex.params import load_parameters
 
-PRINTER = Path(__file__).resolve().parents[1] / "examples" / "printer_delta.toml"
 PICK, PLACE, LIFT = (-0.015, 0.0, 0.0), (0.015, 0.0, 0.0), 0.005
 DWELL_PLACE, DWELL_PICK = 0.01, 0.005
 BOUND_M = 2e-6

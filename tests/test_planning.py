@@ -18,6 +18,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from cli_helpers import PRINTER
 from scipy.integrate import solve_ivp
 
 from pinflex.coupled.linearization import coupled_linear_model
@@ -36,7 +37,6 @@ from pinflex.motion.shaping import grid_duration, verify_move, window_measures
 from pinflex.motion.trajectories import PointToPoint
 from pinflex.params import load_parameters
 
-PRINTER = Path(__file__).resolve().parents[1] / "examples" / "printer_delta.toml"
 START, TARGET = np.array([-0.015, 0.0, 0.0]), np.array([0.015, 0.0, 0.0])
 BOUND_M = 2e-6
 """Residual vibration bound of the planned move [m]."""

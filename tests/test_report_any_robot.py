@@ -8,14 +8,12 @@ URDF path against its kind, bad input.
 
 from __future__ import annotations
 
-import contextlib
-import io
 import json
 
 import numpy as np
 import pytest
+from cli_helpers import rotary_and_urdf, run_cli
 
-from pinflex.cli.main import main
 from pinflex.coupled.linearization import coupled_linear_model
 from pinflex.coupled.system import CoupledSystem
 from pinflex.robot_file import load_robot_file
@@ -45,26 +43,15 @@ HOME = (0.0, 0.0, -0.55)
 """The rotary Delta's home pose [m]."""
 
 
-def _run(*argv: str) -> tuple[int, str, str]:
-    out, err = io.StringIO(), io.StringIO()
-    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
-        status = main(list(argv))
-    return status, out.getvalue(), err.getvalue()
-
-
 @pytest.fixture(scope="module")
 def reports(tmp_path_factory):
     """Quick reports of the rotary Delta and of its URDF through ``[robot] urdf``."""
     d = tmp_path_factory.mktemp("reports")
-    rotary = d / "rotary.toml"
-    rotary.write_text('[robot]\nkind = "rotary_delta"\n')
-    assert _run("urdf", "--config", str(rotary), "--out", str(d / "rotary.urdf"))[0] == 0
-    generic = d / "generic.toml"
-    generic.write_text('[robot]\nurdf = "rotary.urdf"\n')
+    rotary, generic = rotary_and_urdf(d)
     result = {}
     for name, config in (("rotary", rotary), ("urdf", generic)):
         out = d / name
-        status, _, err = _run("report", "--config", str(config), "--out", str(out),
+        status, _, err = run_cli("report", "--config", str(config), "--out", str(out),
                               "--resolution", "quick", "--no-progress")
         assert status == 0, err
         result[name] = (config, out, json.loads((out / "summary.json").read_text()))
@@ -74,7 +61,7 @@ def reports(tmp_path_factory):
 @pytest.fixture(scope="module")
 def coupled_eigen(reports):
     """``pinflex modes --coupled --json`` at the home pose of the rotary Delta [Hz]."""
-    status, out, _ = _run("modes", "--config", str(reports["rotary"][0]), "--coupled",
+    status, out, _ = run_cli("modes", "--config", str(reports["rotary"][0]), "--coupled",
                           "--json")
     assert status == 0
     return np.array(json.loads(out)["frequencies_hz"])
@@ -173,10 +160,10 @@ def test_bad_input_exits_2_naming_the_key(tmp_path):
     """An unknown kind, and a key of another kind: exit 2, nothing written."""
     bad = tmp_path / "bad.toml"
     bad.write_text('[robot]\nkind = "scara"\n')
-    status, _, err = _run("report", "--config", str(bad), "--out", str(tmp_path / "r"))
+    status, _, err = run_cli("report", "--config", str(bad), "--out", str(tmp_path / "r"))
     assert status == 2 and "robot.kind" in err and "scara" in err
     other = tmp_path / "other.toml"
     other.write_text('[robot]\nkind = "rotary_delta"\n[slider]\nmass = 1.0\n')
-    status, _, err = _run("report", "--config", str(other), "--out", str(tmp_path / "s"))
+    status, _, err = run_cli("report", "--config", str(other), "--out", str(tmp_path / "s"))
     assert status == 2 and "slider" in err and "linear_delta" in err
     assert not (tmp_path / "r").exists() and not (tmp_path / "s").exists()

@@ -11,12 +11,11 @@ from __future__ import annotations
 
 import dataclasses
 import json
-from pathlib import Path
 
 import numpy as np
 import pytest
+from cli_helpers import PRINTER, rotary_and_urdf
 
-from pinflex.cli.main import main
 from pinflex.coupled.system import CoupledSystem
 from pinflex.exceptions import ConfigError
 from pinflex.fileio import json_text, jsonable
@@ -29,8 +28,6 @@ from pinflex.report import figures, motion
 from pinflex.robot_file import load_robot_file, robot_file_from_dict
 from pinflex.robots import build_robot
 from pinflex.sweep.workspace_map import kind_box
-
-PRINTER = Path(__file__).resolve().parents[1] / "examples" / "printer_delta.toml"
 
 PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
 
@@ -205,11 +202,7 @@ def test_summary_entry_round_trips_through_json(edge, printer):
 
 def test_urdf_robot_gets_a_reason_and_bad_counts_are_refused(tmp_path):
     """A [robot] urdf robot has no box: a not-applicable reason, and the API refuses it."""
-    rotary = tmp_path / "rotary.toml"
-    rotary.write_text('[robot]\nkind = "rotary_delta"\n')
-    assert main(["urdf", "--config", str(rotary), "--out", str(tmp_path / "rotary.urdf")]) == 0
-    generic = tmp_path / "generic.toml"
-    generic.write_text('[robot]\nurdf = "rotary.urdf"\n')
+    rotary, generic = rotary_and_urdf(tmp_path)
     params = load_robot_file(generic)
     reason = motion.not_applicable(params)
     assert reason is not None and "urdf" in reason

@@ -17,6 +17,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from cli_helpers import rotary_and_urdf
 
 from pinflex.cli import main as cli_main
 from pinflex.coupled.linearization import coupled_linear_model, coupled_modes
@@ -43,14 +44,7 @@ def _cli(capsys, *argv):
 @pytest.fixture(scope="module")
 def files(tmp_path_factory):
     """The rotary Delta's robot file (elastic rods) and a ``[robot] urdf`` file of its URDF."""
-    d = tmp_path_factory.mktemp("rotary")
-    rotary = d / "rotary.toml"
-    rotary.write_text('[robot]\nkind = "rotary_delta"\n[rod]\naxial = "elastic"\n')
-    status = cli_main.main(["urdf", "--config", str(rotary), "--out", str(d / "rotary.urdf")])
-    assert status == 0
-    generic = d / "generic.toml"
-    generic.write_text('[robot]\nurdf = "rotary.urdf"\n')
-    return rotary, generic
+    return rotary_and_urdf(tmp_path_factory.mktemp("rotary"), '[rod]\naxial = "elastic"\n')
 
 
 @pytest.fixture(scope="module")

@@ -10,15 +10,12 @@ of its 5 x 5 x 3 grid (the low one the grid's least cut at equal move time).
 
 from __future__ import annotations
 
-import contextlib
-import io
 import json
-from pathlib import Path
 
 import numpy as np
 import pytest
+from cli_helpers import PRINTER, rotary_and_urdf, run_cli
 
-from pinflex.cli.main import main
 from pinflex.coupled.system import CoupledSystem
 from pinflex.delta.kinematics import DeltaKinematics
 from pinflex.exceptions import ConfigError, SingularConfigurationError, UnreachablePoseError
@@ -30,8 +27,6 @@ from pinflex.robot_file import load_robot_file
 from pinflex.rotary.kinematics import RotaryDeltaKinematics
 from pinflex.sweep.defaults import VOLUME_FRACTION
 from pinflex.sweep.workspace_map import make_grid, reachable_grid, workspace_box
-
-PRINTER = Path(__file__).resolve().parents[1] / "examples" / "printer_delta.toml"
 
 HALF_MOVE = np.array([0.015, 0.0, 0.0])
 """Half the standard move [m]: 30 mm along x, centred on the pose."""
@@ -52,23 +47,10 @@ WIDE = np.array([[-0.5, 0.5], [-0.5, 0.5], [-0.95, -0.15]])
 """A box [m] well beyond the rotary Delta's reach (its grid has rejected points)."""
 
 
-def _run(*argv: object) -> tuple[int, str, str]:
-    out, err = io.StringIO(), io.StringIO()
-    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
-        status = main([str(a) for a in argv])
-    return status, out.getvalue(), err.getvalue()
-
-
 @pytest.fixture(scope="module")
 def files(tmp_path_factory):
     """The rotary Delta's robot file and its URDF through ``[robot] urdf``."""
-    d = tmp_path_factory.mktemp("robots")
-    rotary = d / "rotary.toml"
-    rotary.write_text('[robot]\nkind = "rotary_delta"\n')
-    assert _run("urdf", "--config", rotary, "--out", d / "rotary.urdf")[0] == 0
-    generic = d / "generic.toml"
-    generic.write_text('[robot]\nurdf = "rotary.urdf"\n')
-    return rotary, generic
+    return rotary_and_urdf(tmp_path_factory.mktemp("robots"))
 
 
 @pytest.fixture(scope="module")
@@ -209,7 +191,7 @@ def test_rotary_shaper_cuts_the_nonlinear_residual(rotary, rotary_shaper, offset
 def test_cli_rotary_json_figure_and_klipper(files, tmp_path):
     """Rotary: grid used, cuts measured (also at equal time), Klipper refused, figure written."""
     figure = tmp_path / "shaper.png"
-    status, out, err = _run("shape", "--config", files[0], "--workspace-grid", "2", "2", "1",
+    status, out, err = run_cli("shape", "--config", files[0], "--workspace-grid", "2", "2", "1",
                             "--figure", figure, "--json")
     assert status == 0, err
     res = json.loads(out)
@@ -222,7 +204,7 @@ def test_cli_rotary_json_figure_and_klipper(files, tmp_path):
     assert "not applicable to a rotary_delta robot" in res["klipper"]["not_applicable"]
     assert set(res["klipper"]) == {"not_applicable"}
     assert figure.read_bytes().startswith(b"\x89PNG")
-    status, out, _ = _run("shape", "--config", files[0], "--move-only", "--no-verify")
+    status, out, _ = run_cli("shape", "--config", files[0], "--move-only", "--no-verify")
     assert status == 0 and "Klipper: not applicable" in out
 
 
@@ -233,7 +215,7 @@ def test_urdf_robot_grid_needs_bounds_and_matches_its_kind(files, rotary):
     bounds the grid (general Newton assembly) is the rotary kind's (closed forms),
     rejected points included.
     """
-    status, _, err = _run("shape", "--config", files[1], "--no-verify")
+    status, _, err = run_cli("shape", "--config", files[1], "--no-verify")
     assert status == 2 and "--bounds" in err and err.count("\n") == 1
     line = np.array([[-0.6, 0.6], [0.0, 0.0], [-0.55, -0.55]])
     urdf = reachable_grid(load_robot_file(files[1]), (13, 1, 1), line, 0.05)
@@ -248,7 +230,7 @@ def test_urdf_robot_grid_needs_bounds_and_matches_its_kind(files, rotary):
                          ids=["min-above-max", "min-equal-max", "nan"])
 def test_cli_bad_bounds_exit_2(files, bounds):
     """Bounds out of order or not finite exit 2 naming the bounds."""
-    status, _, err = _run("shape", "--config", files[0], "--no-verify", "--bounds", *bounds)
+    status, _, err = run_cli("shape", "--config", files[0], "--no-verify", "--bounds", *bounds)
     assert status == 2 and "bounds" in err and err.count("\n") == 1
 
 

@@ -11,10 +11,10 @@ from __future__ import annotations
 
 import json
 import math
-from pathlib import Path
 
 import numpy as np
 import pytest
+from cli_helpers import PRINTER
 
 from pinflex.coupled.linearization import coupled_modes
 from pinflex.coupled.system import CoupledSystem
@@ -36,8 +36,6 @@ from pinflex.motion.shaping import (
 from pinflex.motion.trajectories import PointToPoint
 from pinflex.params import load_parameters
 from pinflex.sweep.workspace_map import make_grid
-
-PRINTER = Path(__file__).resolve().parents[1] / "examples" / "printer_delta.toml"
 
 HALF_MOVE = np.array([0.015, 0.0, 0.0])
 """Half the standard printer move [m]: 30 mm along x, centred on the pose."""

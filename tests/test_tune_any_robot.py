@@ -8,13 +8,12 @@ closed loop built from the written robot file, the generic URDF path against the
 
 from __future__ import annotations
 
-import contextlib
-import io
 import json
 from types import SimpleNamespace
 
 import numpy as np
 import pytest
+from cli_helpers import rotary_and_urdf, run_cli
 from tuning_checks import gradients_checked
 
 from pinflex.cli.main import main
@@ -79,13 +78,7 @@ FIXED = ("--kpv-range", "0.38", "0.38", "--tiv-range", "0.0102", "0.0102", *KPP_
 @pytest.fixture(scope="module")
 def files(tmp_path_factory):
     """A rotary Delta robot file, its URDF (``pinflex urdf``) and a ``[robot] urdf`` file."""
-    d = tmp_path_factory.mktemp("rotary_tune")
-    rotary = d / "rotary.toml"
-    rotary.write_text('[robot]\nkind = "rotary_delta"\n')
-    assert main(["urdf", "--config", str(rotary), "--out", str(d / "rotary.urdf")]) == 0
-    generic = d / "generic.toml"
-    generic.write_text('[robot]\nurdf = "rotary.urdf"\n')
-    return rotary, generic
+    return rotary_and_urdf(tmp_path_factory.mktemp("rotary_tune"))
 
 
 @pytest.fixture(scope="module")
@@ -201,11 +194,9 @@ def test_tuned_rotary_gains_meet_the_limits_independently():
 
 def _tune_json(config, out) -> tuple[int, dict]:
     """Run ``pinflex tune --json`` on ``config``: (status, result)."""
-    text = io.StringIO()
-    with contextlib.redirect_stdout(text), contextlib.redirect_stderr(io.StringIO()):
-        status = main(["tune", "--config", str(config), "--out", str(out), "--worst", "0",
-                       *FIXED, "--json"])
-    return status, (json.loads(text.getvalue()) if status == 0 else {})
+    status, text, _ = run_cli("tune", "--config", config, "--out", out, "--worst", "0",
+                              *FIXED, "--json")
+    return status, (json.loads(text) if status == 0 else {})
 
 
 @pytest.fixture(scope="module")
@@ -308,13 +299,11 @@ def test_cli_tunes_the_rotary_delta_with_flexible_arms(tmp_path):
     config = tmp_path / "flexible.toml"
     config.write_text('[robot]\nkind = "rotary_delta"\n[arm]\nflexible = true\n')
     out = tmp_path / "tuned.toml"
-    text = io.StringIO()
-    with contextlib.redirect_stdout(text), contextlib.redirect_stderr(io.StringIO()):
-        status = main(["tune", "--config", str(config), "--out", str(out), "--worst", "0",
-                       "--kpv-range", "0.35", "0.35", "--tiv-range", "0.0102", "0.0102",
-                       *KPP_RANGE, "--json"])
+    status, text, _ = run_cli("tune", "--config", config, "--out", out, "--worst", "0",
+                              "--kpv-range", "0.35", "0.35", "--tiv-range", "0.0102", "0.0102",
+                              *KPP_RANGE, "--json")
     assert status == 0
-    result = json.loads(text.getvalue())
+    result = json.loads(text)
     assert result["tuned"]["feasible"]
     assert result["active_bounds"] == [] and result["limiting"] == "cascade_ratio"
     written = load_robot_file(out)
